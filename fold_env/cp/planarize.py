@@ -1,0 +1,319 @@
+"""Planarization of line soup into a planar straight-line graph.
+
+Real files (ORIPA, SVG exports, hand-written FOLD) are *line soup*: segments that cross
+without a vertex, overlap collinearly, end a hair short of another line, or repeat.
+:func:`planarize` turns them into a planar graph with Flat-Folder's tolerance rule:
+
+* ε = (shortest input segment) / 300, unless given;
+* every segment is split at every intersection with another segment;
+* an endpoint within ε of another segment's interior is snapped onto it (the segment is
+  split there);
+* points closer than ε are merged (single linkage, representative = the first point in a
+  deterministic order: original endpoints before intersection points, then by input order);
+* collinear overlaps become shared sub-edges; when several input segments give the same
+  sub-edge the assignment with the highest priority wins (B > M = V > F > U > C > J; on
+  an M/V tie the first segment wins and the conflict is counted).
+
+The result keeps the segments' assignments and fold angles. All pair work runs on
+candidate pairs from a shapely STRtree (bounding-box overlap), vectorized in numpy.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import GeometryError, SizeLimitError
+from .limits import DEFAULT_LIMITS, Limits
+
+__all__ = ["PlanarizeReport", "candidate_pairs", "find_defects", "planarize"]
+
+_PRIORITY = {"B": 6, "M": 5, "V": 5, "F": 3, "U": 2, "C": 1, "J": 0}
+
+
+@dataclass(frozen=True)
+class PlanarizeReport:
+    """What planarization changed (for ``learn2fold info`` and tests)."""
+
+    eps: float
+    n_input: int
+    n_dropped_degenerate: int
+    n_intersections: int
+    n_merged_points: int
+    n_duplicate_edges: int
+    n_assignment_conflicts: int
+
+
+def candidate_pairs(a: np.ndarray, b: np.ndarray, pad: float) -> tuple[np.ndarray, np.ndarray]:
+    """Index pairs ``i < j`` of segments whose bounding boxes (grown by pad) overlap."""
+    n = len(a)
+    if n < 2:
+        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+    lo = np.minimum(a, b) - pad
+    hi = np.maximum(a, b) + pad
+    if n <= 256:
+        i, j = np.triu_indices(n, k=1)
+    else:
+        import shapely
+
+        boxes = shapely.box(lo[:, 0], lo[:, 1], hi[:, 0], hi[:, 1])
+        tree = shapely.STRtree(boxes)
+        i, j = tree.query(boxes, predicate="intersects")
+        keep = i < j
+        i, j = i[keep], j[keep]
+    overlap = (
+        (lo[i, 0] <= hi[j, 0])
+        & (lo[j, 0] <= hi[i, 0])
+        & (lo[i, 1] <= hi[j, 1])
+        & (lo[j, 1] <= hi[i, 1])
+    )
+    return i[overlap].astype(np.int64), j[overlap].astype(np.int64)
+
+
+def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
+
+
+def _point_segment(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Distance from points p to segments a-b and the projection parameter t in [0, 1]."""
+    d = b - a
+    dd = np.einsum("ij,ij->i", d, d)
+    t = np.einsum("ij,ij->i", p - a, d) / np.where(dd > 0, dd, 1.0)
+    t = np.clip(t, 0.0, 1.0)
+    proj = a + t[:, None] * d
+    return np.hypot(*(p - proj).T), t
+
+
+def _split_params(a: np.ndarray, b: np.ndarray, eps: float) -> tuple[list[list[float]], int]:
+    """Per segment, the parameters t in (0, 1) where it must be split."""
+    n = len(a)
+    params: list[list[float]] = [[] for _ in range(n)]
+    i, j = candidate_pairs(a, b, eps)
+    n_int = 0
+    if len(i) == 0:
+        return params, 0
+    lengths = np.hypot(*(b - a).T)
+    # (1) endpoints of one segment lying on (within eps of) the other's interior.
+    for src, dst in ((i, j), (j, i)):
+        for end in (a, b):
+            dist, t = _point_segment(end[src], a[dst], b[dst])
+            inner = (dist <= eps) & (t * lengths[dst] > eps) & ((1 - t) * lengths[dst] > eps)
+            for k in np.flatnonzero(inner):
+                params[dst[k]].append(float(t[k]))
+    # (2) proper crossings.
+    p, r = a[i], b[i] - a[i]
+    q, s = a[j], b[j] - a[j]
+    denom = _cross(r, s)
+    ok = np.abs(denom) > 1e-300
+    qp = q - p
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = _cross(qp, s) / denom
+        u = _cross(qp, r) / denom
+    li, lj = lengths[i], lengths[j]
+    inside = (
+        ok
+        & (t * li > eps)
+        & ((1 - t) * li > eps)
+        & (u * lj > eps)
+        & ((1 - u) * lj > eps)
+    )
+    for k in np.flatnonzero(inside):
+        params[i[k]].append(float(t[k]))
+        params[j[k]].append(float(u[k]))
+        n_int += 1
+    return params, n_int
+
+
+def _merge_points(points: np.ndarray, eps: float) -> tuple[np.ndarray, np.ndarray]:
+    """Single-linkage clusters of points closer than eps; returns (labels, representatives)."""
+    from scipy.cluster.hierarchy import DisjointSet
+    from scipy.spatial import cKDTree
+
+    n = len(points)
+    pairs = cKDTree(points).query_pairs(eps, output_type="ndarray") if n else np.zeros((0, 2))
+    if len(pairs) == 0:
+        return np.arange(n), points.copy()
+    ds = DisjointSet(range(n))
+    for x, y in pairs.tolist():
+        ds.merge(x, y)
+    root = np.fromiter((ds[k] for k in range(n)), np.int64, n)
+    # Representative = smallest index in the cluster (deterministic by construction order).
+    rep = np.full(n, n, dtype=np.int64)
+    np.minimum.at(rep, root, np.arange(n))
+    first = rep[root]
+    uniq, labels = np.unique(first, return_inverse=True)
+    return labels, points[uniq]
+
+
+def planarize(
+    segments: np.ndarray,
+    assignments: list[str] | np.ndarray,
+    fold_angles: np.ndarray | None = None,
+    *,
+    eps: float | None = None,
+    limits: Limits = DEFAULT_LIMITS,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, PlanarizeReport]:
+    """Planarize line soup.
+
+    Args:
+        segments: ``(N, 2, 2)`` endpoints.
+        assignments: ``N`` FOLD assignments.
+        fold_angles: ``N`` fold angles in degrees (default from the assignment).
+        eps: merge radius; default Flat-Folder's shortest-segment / 300.
+
+    Returns:
+        ``(vertices_coords, edges_vertices, edges_assignment, edges_foldAngle, report)``.
+    """
+    seg = np.asarray(segments, dtype=np.float64).reshape(-1, 2, 2)
+    n_in = len(seg)
+    if n_in > limits.max_edges:
+        raise SizeLimitError(f"{n_in} segments exceed the limit of {limits.max_edges}")
+    if not np.isfinite(seg).all():
+        bad = int(np.flatnonzero(~np.isfinite(seg).reshape(n_in, -1).all(axis=1))[0])
+        raise GeometryError("segment has NaN or infinite coordinates", element=("edge", bad))
+    assign = np.asarray(assignments, dtype="<U1")
+    if fold_angles is None:
+        angles = np.where(assign == "V", 180.0, np.where(assign == "M", -180.0, 0.0))
+    else:
+        angles = np.asarray(fold_angles, dtype=np.float64)
+    a, b = seg[:, 0], seg[:, 1]
+    lengths = np.hypot(*(b - a).T)
+    scale = float(np.hypot(*np.ptp(seg.reshape(-1, 2), axis=0))) if n_in else 1.0
+    keep = lengths > 1e-12 * max(scale, 1e-300)
+    n_drop = int(n_in - keep.sum())
+    a, b, assign, angles, lengths = a[keep], b[keep], assign[keep], angles[keep], lengths[keep]
+    if len(a) == 0:
+        empty = np.zeros((0, 2))
+        rep = PlanarizeReport(0.0, n_in, n_drop, 0, 0, 0, 0)
+        return empty, np.zeros((0, 2), np.int64), np.zeros(0, "<U1"), np.zeros(0), rep
+    if eps is None:
+        eps = float(lengths.min()) / 300.0
+
+    params, n_int = _split_params(a, b, eps)
+    # Points: all endpoints first (segment order), then split points.
+    pts = [a, b]
+    seg_pts: list[list[tuple[float, int]]] = []
+    n = len(a)
+    extra = []
+    base = 2 * n
+    for s in range(n):
+        lst = [(0.0, s), (1.0, n + s)]
+        for t in sorted(set(params[s])):
+            lst.append((t, base + len(extra)))
+            extra.append(a[s] + t * (b[s] - a[s]))
+        lst.sort()
+        seg_pts.append(lst)
+    if extra:
+        pts.append(np.asarray(extra))
+    points = np.concatenate(pts)
+    labels, reps = _merge_points(points, eps)
+
+    best: dict[tuple[int, int], tuple[int, int]] = {}  # key -> (edge slot, segment)
+    out_edges: list[tuple[int, int]] = []
+    out_assign: list[str] = []
+    out_angle: list[float] = []
+    n_dup = 0
+    n_conflict = 0
+    for s in range(n):
+        chain = [int(labels[p]) for _, p in seg_pts[s]]
+        for u, v in zip(chain[:-1], chain[1:], strict=True):
+            if u == v:
+                continue
+            key = (u, v) if u < v else (v, u)
+            if key in best:
+                n_dup += 1
+                slot, prev = best[key]
+                pa, na = out_assign[slot], str(assign[s])
+                if _PRIORITY[na] > _PRIORITY[pa]:
+                    out_assign[slot], out_angle[slot] = na, float(angles[s])
+                    best[key] = (slot, s)
+                elif _PRIORITY[na] == _PRIORITY[pa] and na != pa:
+                    n_conflict += 1
+                continue
+            best[key] = (len(out_edges), s)
+            out_edges.append((u, v))
+            out_assign.append(str(assign[s]))
+            out_angle.append(float(angles[s]))
+    # Drop vertices no edge uses and renumber.
+    edges = np.asarray(out_edges, dtype=np.int64).reshape(-1, 2)
+    used = np.unique(edges)
+    remap = np.full(len(reps), -1, dtype=np.int64)
+    remap[used] = np.arange(len(used))
+    report = PlanarizeReport(
+        eps=eps,
+        n_input=n_in,
+        n_dropped_degenerate=n_drop,
+        n_intersections=n_int,
+        n_merged_points=int(len(points) - len(reps)),
+        n_duplicate_edges=n_dup,
+        n_assignment_conflicts=n_conflict,
+    )
+    return (
+        reps[used],
+        remap[edges],
+        np.asarray(out_assign, dtype="<U1"),
+        np.asarray(out_angle, dtype=np.float64),
+        report,
+    )
+
+
+def find_defects(
+    coords: np.ndarray, edges: np.ndarray, eps: float | None = None
+) -> list[tuple[str, int, int]]:
+    """Why a graph is not a planar embedding: ``(kind, i, j)`` triples.
+
+    Kinds: ``"cross"`` (edges i and j cross), ``"touch"`` (an endpoint of edge i lies on
+    the interior of edge j), ``"near"`` (vertices i and j closer than eps). The default
+    eps is a tiny relative tolerance: this is a check of exact data, not a cleanup.
+    """
+    coords = np.asarray(coords, dtype=np.float64)
+    edges = np.asarray(edges, dtype=np.int64)
+    if len(edges) == 0:
+        return []
+    scale = float(np.hypot(*np.ptp(coords, axis=0))) or 1.0
+    if eps is None:
+        eps = 1e-9 * scale
+    a, b = coords[edges[:, 0]], coords[edges[:, 1]]
+    i, j = candidate_pairs(a, b, eps)
+    defects: list[tuple[str, int, int]] = []
+    if len(i):
+        shared = (
+            (edges[i, 0] == edges[j, 0])
+            | (edges[i, 0] == edges[j, 1])
+            | (edges[i, 1] == edges[j, 0])
+            | (edges[i, 1] == edges[j, 1])
+        )
+        lengths = np.hypot(*(b - a).T)
+        for src, dst in ((i, j), (j, i)):
+            for end_col, end in ((0, a), (1, b)):
+                dist, t = _point_segment(end[src], a[dst], b[dst])
+                own = (edges[src, end_col] == edges[dst, 0]) | (edges[src, end_col] == edges[dst, 1])
+                inner = (
+                    ~own
+                    & (dist <= eps)
+                    & (t * lengths[dst] > eps)
+                    & ((1 - t) * lengths[dst] > eps)
+                )
+                defects += [("touch", int(src[k]), int(dst[k])) for k in np.flatnonzero(inner)]
+        p, r = a[i], b[i] - a[i]
+        q, s = a[j], b[j] - a[j]
+        denom = _cross(r, s)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = _cross(q - p, s) / denom
+            u = _cross(q - p, r) / denom
+        li, lj = lengths[i], lengths[j]
+        crossing = (
+            ~shared
+            & (np.abs(denom) > 1e-300)
+            & (t * li > eps)
+            & ((1 - t) * li > eps)
+            & (u * lj > eps)
+            & ((1 - u) * lj > eps)
+        )
+        defects += [("cross", int(i[k]), int(j[k])) for k in np.flatnonzero(crossing)]
+    from scipy.spatial import cKDTree
+
+    for x, y in cKDTree(coords).query_pairs(eps, output_type="ndarray").tolist():
+        defects.append(("near", int(x), int(y)))
+    return defects
