@@ -417,7 +417,6 @@ class CreasePattern:
         for key in ("file_spec", "file_creator", "file_author", "file_title", "file_classes"):
             if key in meta:
                 out[key] = meta.pop(key)
-        out.setdefault("file_spec", 1.2)
         out["vertices_coords"] = self.vertices_coords.tolist()
         out["edges_vertices"] = self.edges_vertices.tolist()
         if full or "edges_assignment" in self.given:

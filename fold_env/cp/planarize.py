@@ -20,6 +20,7 @@ candidate pairs from a shapely STRtree (bounding-box overlap), vectorized in num
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 
 import numpy as np
@@ -217,13 +218,13 @@ def planarize(
     n_conflict = 0
     for s in range(n):
         chain = [int(labels[p]) for _, p in seg_pts[s]]
-        for u, v in zip(chain[:-1], chain[1:], strict=True):
+        for u, v in itertools.pairwise(chain):
             if u == v:
                 continue
             key = (u, v) if u < v else (v, u)
             if key in best:
                 n_dup += 1
-                slot, prev = best[key]
+                slot, _ = best[key]
                 pa, na = out_assign[slot], str(assign[s])
                 if _PRIORITY[na] > _PRIORITY[pa]:
                     out_assign[slot], out_angle[slot] = na, float(angles[s])

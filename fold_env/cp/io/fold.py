@@ -27,7 +27,6 @@ from ..develop import develop_folded_form
 from ..errors import CreasePatternError, FormatError, PlanarityError, SizeLimitError
 from ..limits import DEFAULT_LIMITS, Limits
 from ..pattern import CreasePattern
-from ..planarize import find_defects
 from .atomic import atomic_write_text
 from .soup import cp_from_segments
 
@@ -68,7 +67,9 @@ def parse_fold_text(
     try:
         data = json.loads(text, parse_constant=_reject_constant)
     except FormatError as exc:
-        raise exc.with_source(source) if source else exc
+        if source:
+            exc.with_source(source)
+        raise
     except json.JSONDecodeError as exc:
         raise FormatError(f"not valid JSON ({exc.msg})", source=source, line=exc.lineno) from None
     except (UnicodeDecodeError, RecursionError) as exc:
@@ -87,7 +88,7 @@ def parse_fold_text(
 def fold_frames(data: Mapping[str, Any]) -> list[dict[str, Any]]:
     """All frames of a FOLD document with ``frame_inherit`` resolved (frame 0 first)."""
     top = {k: v for k, v in data.items() if k != "file_frames"}
-    raw = [top] + list(data.get("file_frames", []))
+    raw = [top, *data.get("file_frames", [])]
     resolved: list[dict[str, Any] | None] = [None] * len(raw)
 
     def resolve(i: int, depth: int = 0) -> dict[str, Any]:
@@ -179,7 +180,9 @@ def cp_from_fold(
         meta = {k: v for k, v in meta.items() if not k.startswith(INDEXED_PREFIXES)}
         return cp_from_segments(*cp0, metadata=meta, limits=limits)
     except CreasePatternError as exc:
-        raise exc.with_source(source) if source else exc
+        if source:
+            exc.with_source(source)
+        raise
 
 
 def _repairable(exc: CreasePatternError) -> bool:

@@ -54,5 +54,7 @@ def cp_from_segments(
                 metadata=metadata, provenance=prov, limits=limits,
             )
     except CreasePatternError as exc:
-        raise exc.with_source(source) if source else exc
+        if source:
+            exc.with_source(source)
+        raise
     return cp
