@@ -41,15 +41,21 @@ def develop_folded_form(
     """Paper coordinates ``(V, 2)`` of a folded form with the given faces."""
     try:
         pts = np.array([list(p) + [0.0] * (3 - len(p)) for p in vertices_coords], dtype=float)
-    except (TypeError, ValueError) as exc:
+    except (TypeError, ValueError, OverflowError) as exc:
         raise FormatError("vertices_coords must be lists of 2 or 3 numbers") from exc
     if pts.ndim != 2 or pts.shape[1] != 3 or not np.isfinite(pts).all():
         raise GeometryError("vertices_coords must be finite 2-D or 3-D points")
-    faces = [list(f) for f in faces_vertices]
+    if not isinstance(faces_vertices, (list, tuple)) or not faces_vertices:
+        raise FormatError("a folded form needs a non-empty faces_vertices list")
     n_v = len(pts)
-    for f, cyc in enumerate(faces):
-        if len(cyc) < 3 or any(not isinstance(v, int) or not 0 <= v < n_v for v in cyc):
+    for f, cyc in enumerate(faces_vertices):
+        if (
+            not isinstance(cyc, (list, tuple))
+            or len(cyc) < 3
+            or any(isinstance(v, bool) or not isinstance(v, int) or not 0 <= v < n_v for v in cyc)
+        ):
             raise GeometryError("invalid face", element=("face", f))
+    faces = [list(f) for f in faces_vertices]
     scale = float(np.linalg.norm(np.ptp(pts, axis=0))) or 1.0
     tol = 1e-4 * scale  # real files carry ~1e-5 relative noise
     side_faces: dict[tuple[int, int], list[int]] = {}

@@ -40,6 +40,8 @@ ASSIGNMENTS = ("B", "M", "V", "F", "U", "C", "J")
 CREASE_ASSIGNMENTS = ("M", "V", "U")
 #: Relative tolerance (times the sheet's diameter) under which two vertices coincide.
 COINCIDENT_RTOL = 1e-12
+#: Largest accepted coordinate magnitude: squared lengths and areas stay finite.
+MAX_ABS_COORD = 1e150
 
 
 def default_fold_angle(assignment: str) -> float:
@@ -133,16 +135,10 @@ class CreasePattern:
             faces, reversed_ = _as_faces(faces_vertices, coords, edges, limits, reorient_faces)
             if reversed_:
                 prov["faces_reoriented"] = "all faces were clockwise; reversed to CCW"
+            # Faces claim a planar embedding: crossing or touching edges contradict it.
+            _check_planar(coords, edges)
         else:
-            defects = find_defects(coords, edges)
-            if defects:
-                kind, i, j = defects[0]
-                what = {"cross": "crosses edge", "touch": "ends on the interior of edge",
-                        "near": "nearly coincides with vertex"}[kind]
-                raise PlanarityError(
-                    f"{what} {j} ({len(defects)} defect(s) in all); planarize the file first",
-                    element=("vertex" if kind == "near" else "edge", i),
-                )
+            _check_planar(coords, edges)
             faces = _faces_from_embedding(coords, edges)
 
         if assignment is None:
@@ -311,13 +307,31 @@ class CreasePattern:
         return _readonly(mask)
 
     @cached_property
-    def boundary_loop(self) -> np.ndarray:
-        """The outline as a CCW vertex cycle. Raises BoundaryError if it is not simple."""
+    def boundary_loops(self) -> tuple[np.ndarray, ...]:
+        """Every outline loop, CCW with the paper on its left (one per separate sheet).
+
+        Raises BoundaryError where the outline touches itself, is open, encloses a hole or
+        is not simple.
+        """
         self._check_sheet()
-        return self._boundary_cycle
+        return self._outline_loops
+
+    @property
+    def n_sheets(self) -> int:
+        """Number of separate pieces of paper (1 for a normal crease pattern)."""
+        return len(self.boundary_loops) if self.is_sheet else 0
 
     @cached_property
-    def _boundary_cycle(self) -> np.ndarray:
+    def boundary_loop(self) -> np.ndarray:
+        """The outline as a CCW vertex cycle. Raises BoundaryError unless it is one
+        simple polygon (one sheet without holes)."""
+        loops = self.boundary_loops
+        if len(loops) != 1:
+            raise BoundaryError(f"the pattern has {len(loops)} separate sheets, not one")
+        return loops[0]
+
+    @cached_property
+    def _outline_loops(self) -> tuple[np.ndarray, ...]:
         e = self.edges_vertices
         ef = self.edges_faces
         nxt: dict[int, int] = {}
@@ -333,36 +347,53 @@ class CreasePattern:
             nxt[int(a)] = int(b)
         if not nxt:
             raise BoundaryError("the pattern has no boundary")
-        start = min(nxt)
-        loop = [start]
-        cur = nxt[start]
-        while cur != start:
-            if cur not in nxt or len(loop) > len(nxt):
-                raise BoundaryError("the boundary is not a closed loop", element=("vertex", cur))
-            loop.append(cur)
-            cur = nxt[cur]
-        if len(loop) != len(nxt):
-            raise BoundaryError(
-                f"the boundary has {len(nxt) - len(loop) + 1} or more separate loops "
-                "(holes or several sheets)",
-                element=("vertex", next(v for v in nxt if v not in set(loop))),
-            )
-        return _readonly(np.asarray(loop, dtype=np.int64))
+        loops = []
+        left = set(nxt)
+        while left:
+            start = min(left)
+            loop = [start]
+            left.discard(start)
+            cur = nxt[start]
+            while cur != start:
+                if cur not in left:
+                    raise BoundaryError("the boundary is not a closed loop", element=("vertex", cur))
+                loop.append(cur)
+                left.discard(cur)
+                cur = nxt[cur]
+            loops.append(_readonly(np.asarray(loop, dtype=np.int64)))
+        return tuple(loops)
 
     def _check_sheet(self) -> None:
-        loop = self._boundary_cycle
-        pts = self.vertices_coords[loop]
         from shapely.geometry import Polygon
+        from shapely.validation import explain_validity
 
-        poly = Polygon(pts)
-        if not poly.is_valid:
-            from shapely.validation import explain_validity
-
-            raise BoundaryError(f"the boundary is not a simple polygon ({explain_validity(poly)})")
+        polys = []
+        for loop in self._outline_loops:
+            pts = self.vertices_coords[loop]
+            if polygon_area(pts) <= 0:
+                raise BoundaryError(
+                    "the paper has a hole (an outline loop runs clockwise)",
+                    element=("vertex", int(loop[0])),
+                )
+            poly = Polygon(pts)
+            if not poly.is_valid:
+                raise BoundaryError(
+                    f"the boundary is not a simple polygon ({explain_validity(poly)})",
+                    element=("vertex", int(loop[0])),
+                )
+            polys.append(poly)
+        for i in range(len(polys)):
+            for j in range(i + 1, len(polys)):
+                if polys[i].intersection(polys[j]).area > 1e-12 * self.scale**2:
+                    raise BoundaryError(
+                        "two outline loops overlap (a hole or overlapping sheets)",
+                        element=("vertex", int(self._outline_loops[j][0])),
+                    )
+        outline = float(sum(p.area for p in polys))
         total = float(self.faces_area.sum())
-        if not np.isclose(total, poly.area, rtol=1e-9, atol=1e-12 * self.scale**2):
+        if not np.isclose(total, outline, rtol=1e-9, atol=1e-12 * self.scale**2):
             raise BoundaryError(
-                f"the faces cover area {total:.6g} but the outline encloses {poly.area:.6g} "
+                f"the faces cover area {total:.6g} but the outline encloses {outline:.6g} "
                 "(overlapping faces or a face outside the paper)"
             )
 
@@ -448,6 +479,8 @@ def _json_number(x: float) -> float | int:
 
 
 def _as_coords(data: Any, limits: Limits) -> np.ndarray:
+    if isinstance(data, (str, bytes, Mapping)):
+        raise FormatError("vertices_coords must be a list of [x, y] pairs")
     try:
         n = len(data)
     except TypeError as exc:
@@ -460,10 +493,15 @@ def _as_coords(data: Any, limits: Limits) -> np.ndarray:
     for i, row in enumerate(data):
         if not isinstance(row, (list, tuple, np.ndarray)) or not 2 <= len(row) <= 3:
             raise FormatError("coordinates must be [x, y]", element=("vertex", i))
+        if not all(
+            isinstance(c, (int, float, np.integer, np.floating)) and not isinstance(c, bool)
+            for c in row
+        ):
+            raise FormatError("coordinates must be numbers", element=("vertex", i))
         try:
             vals = [float(c) for c in row]
-        except (TypeError, ValueError) as exc:
-            raise FormatError("coordinates must be numbers", element=("vertex", i)) from exc
+        except OverflowError as exc:  # a JSON integer beyond float range
+            raise GeometryError("coordinate is too large", element=("vertex", i)) from exc
         if len(vals) == 3 and vals[2] != 0.0:
             raise GeometryError(
                 "3-D coordinates in a crease pattern (is this a folded form?)",
@@ -474,10 +512,18 @@ def _as_coords(data: Any, limits: Limits) -> np.ndarray:
     bad = np.flatnonzero(~np.isfinite(coords).all(axis=1))
     if len(bad):
         raise GeometryError("coordinates are NaN or infinite", element=("vertex", int(bad[0])))
+    huge = np.flatnonzero((np.abs(coords) > MAX_ABS_COORD).any(axis=1))
+    if len(huge):
+        raise GeometryError(
+            f"coordinates exceed {MAX_ABS_COORD:g} in magnitude (lengths would overflow)",
+            element=("vertex", int(huge[0])),
+        )
     return coords
 
 
 def _as_edges(data: Any, n_v: int, limits: Limits) -> np.ndarray:
+    if isinstance(data, (str, bytes, Mapping)):
+        raise FormatError("edges_vertices must be a list of [u, v] pairs")
     try:
         n = len(data)
     except TypeError as exc:
@@ -488,23 +534,56 @@ def _as_edges(data: Any, n_v: int, limits: Limits) -> np.ndarray:
         return np.zeros((0, 2), dtype=np.int64)
     try:
         arr = np.asarray(data)
-    except (ValueError, TypeError) as exc:
-        raise FormatError("edges_vertices must be a list of [u, v] pairs") from exc
-    if arr.ndim != 2 or arr.shape[1] != 2:
+    except (ValueError, TypeError):
+        arr = None  # ragged: find the bad row below
+    if arr is None or arr.ndim != 2 or arr.shape[1] != 2:
         for i, row in enumerate(data):
             if not isinstance(row, (list, tuple, np.ndarray)) or len(row) != 2:
                 raise FormatError("an edge must be [u, v]", element=("edge", i))
+            if not all(isinstance(x, (int, float, np.number)) for x in row):
+                raise FormatError("edge endpoints must be integers", element=("edge", i))
         raise FormatError("edges_vertices must be a list of [u, v] pairs")
+    if not isinstance(data, np.ndarray) and arr.dtype.kind != "b":
+        # numpy silently turns a boolean among integers into 0/1
+        bad = next((i for i, row in enumerate(data) if any(isinstance(x, bool) for x in row)), None)
+        if bad is not None:
+            raise FormatError("edge endpoints must be integers", element=("edge", bad))
     if arr.dtype.kind not in "iu":
-        if arr.dtype.kind == "f" and np.all(np.isfinite(arr)) and np.all(arr == np.round(arr)):
+        if (
+            arr.dtype.kind == "f"
+            and np.all(np.isfinite(arr))
+            and np.all(arr == np.round(arr))
+            and np.all(np.abs(arr) < 2**53)
+        ):
             arr = arr.astype(np.int64)
         else:
             bad = next(
-                i
-                for i, row in enumerate(data)
-                if not all(isinstance(x, (int, np.integer)) and not isinstance(x, bool) for x in row)
+                (
+                    i
+                    for i, row in enumerate(data)
+                    if not all(
+                        isinstance(x, (int, np.integer)) and not isinstance(x, bool) for x in row
+                    )
+                ),
+                None,
             )
-            raise FormatError("edge endpoints must be integers", element=("edge", bad))
+            if bad is not None:
+                raise FormatError("edge endpoints must be integers", element=("edge", bad))
+            # All integers (an object array): those beyond int64 cannot be vertex indices.
+            bad = next((i for i, row in enumerate(data) if any(not 0 <= x < n_v for x in row)), None)
+            if bad is not None:
+                raise DanglingIndexError(
+                    f"refers to vertex {next(x for x in data[bad] if not 0 <= x < n_v)}, "
+                    f"but there are only {n_v} vertices",
+                    element=("edge", bad),
+                )
+            arr = arr.astype(np.int64)
+    elif arr.dtype.kind == "u" and len(arr) and int(arr.max()) >= n_v:
+        i = int(np.flatnonzero((arr >= n_v).any(axis=1))[0])
+        raise DanglingIndexError(
+            f"refers to vertex {int(arr[i].max())}, but there are only {n_v} vertices",
+            element=("edge", i),
+        )
     edges = arr.astype(np.int64)
     out = np.flatnonzero(((edges < 0) | (edges >= n_v)).any(axis=1))
     if len(out):
@@ -529,6 +608,18 @@ def _as_edges(data: Any, n_v: int, limits: Limits) -> np.ndarray:
     return edges
 
 
+def _check_planar(coords: np.ndarray, edges: np.ndarray) -> None:
+    defects = find_defects(coords, edges)
+    if defects:
+        kind, i, j = defects[0]
+        what = {"cross": "crosses edge", "touch": "ends on the interior of edge",
+                "near": "nearly coincides with vertex"}[kind]
+        raise PlanarityError(
+            f"{what} {j} ({len(defects)} defect(s) in all); planarize the file first",
+            element=("vertex" if kind == "near" else "edge", i),
+        )
+
+
 def _check_edge_geometry(coords: np.ndarray, edges: np.ndarray) -> None:
     if len(edges) == 0:
         return
@@ -544,8 +635,14 @@ def _check_edge_geometry(coords: np.ndarray, edges: np.ndarray) -> None:
         )
 
 
+def _as_list(data: Any, key: str) -> list[Any]:
+    if isinstance(data, (str, bytes, Mapping)) or not isinstance(data, Iterable):
+        raise FormatError(f"{key} must be a list")
+    return list(data)
+
+
 def _as_assignment(data: Iterable[Any], n_e: int) -> np.ndarray:
-    vals = list(data)
+    vals = _as_list(data, "edges_assignment")
     if len(vals) != n_e:
         raise FormatError(f"edges_assignment has {len(vals)} entries for {n_e} edges")
     for i, a in enumerate(vals):
@@ -558,7 +655,7 @@ def _as_assignment(data: Iterable[Any], n_e: int) -> np.ndarray:
 
 
 def _as_angles(data: Iterable[Any], n_e: int) -> np.ndarray:
-    vals = list(data)
+    vals = _as_list(data, "edges_foldAngle")
     if len(vals) != n_e:
         raise FormatError(f"edges_foldAngle has {len(vals)} entries for {n_e} edges")
     out = np.empty(n_e, dtype=np.float64)

@@ -8,8 +8,10 @@ without a vertex, overlap collinearly, end a hair short of another line, or repe
 * every segment is split at every intersection with another segment;
 * an endpoint within ε of another segment's interior is snapped onto it (the segment is
   split there);
-* points closer than ε are merged (single linkage, representative = the first point in a
-  deterministic order: original endpoints before intersection points, then by input order);
+* points closer than ε are merged (single linkage); a cluster is represented by a point
+  that lies on a segment (a crossing or a snap target) if it has one, else by its first
+  endpoint in input order, so the result is deterministic and snapping moves the loose
+  end onto the line, never the line;
 * collinear overlaps become shared sub-edges; when several input segments give the same
   sub-edge the assignment with the highest priority wins (B > M = V > F > U > C > J; on
   an M/V tie the first segment wins and the conflict is counted).
@@ -98,15 +100,21 @@ def _split_params(a: np.ndarray, b: np.ndarray, eps: float) -> tuple[list[list[f
     # (1) endpoints of one segment lying on (within eps of) the other's interior.
     for src, dst in ((i, j), (j, i)):
         for end in (a, b):
-            dist, t = _point_segment(end[src], a[dst], b[dst])
-            inner = (dist <= eps) & (t * lengths[dst] > eps) & ((1 - t) * lengths[dst] > eps)
+            p = end[src]
+            dist, t = _point_segment(p, a[dst], b[dst])
+            # Snap unless the point is close enough to an endpoint of dst to merge with it.
+            far_a = np.hypot(*(p - a[dst]).T) > eps
+            far_b = np.hypot(*(p - b[dst]).T) > eps
+            inner = (dist <= eps) & (t > 0) & (t < 1) & far_a & far_b
             for k in np.flatnonzero(inner):
                 params[dst[k]].append(float(t[k]))
     # (2) proper crossings.
     p, r = a[i], b[i] - a[i]
     q, s = a[j], b[j] - a[j]
     denom = _cross(r, s)
-    ok = np.abs(denom) > 1e-300
+    # Parallel test relative to the lengths: collinear segments with rounding noise have
+    # |r x s| ~ 1e-12 |r||s|, and their "crossing" parameter would be garbage.
+    ok = np.abs(denom) > 1e-9 * np.hypot(*r.T) * np.hypot(*s.T)
     qp = q - p
     with np.errstate(divide="ignore", invalid="ignore"):
         t = _cross(qp, s) / denom
@@ -126,23 +134,32 @@ def _split_params(a: np.ndarray, b: np.ndarray, eps: float) -> tuple[list[list[f
     return params, n_int
 
 
-def _merge_points(points: np.ndarray, eps: float) -> tuple[np.ndarray, np.ndarray]:
-    """Single-linkage clusters of points closer than eps; returns (labels, representatives)."""
+def _merge_points(points: np.ndarray, eps: float, rank: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Single-linkage clusters of points closer than eps.
+
+    Returns ``(labels, representatives)``; each cluster is represented by its member of
+    smallest ``rank`` (so a point that lies on a segment wins over a loose endpoint).
+    """
     from scipy.cluster.hierarchy import DisjointSet
     from scipy.spatial import cKDTree
 
     n = len(points)
     pairs = cKDTree(points).query_pairs(eps, output_type="ndarray") if n else np.zeros((0, 2))
     if len(pairs) == 0:
-        return np.arange(n), points.copy()
+        order = np.argsort(rank, kind="stable")
+        labels = np.empty(n, dtype=np.int64)
+        labels[order] = np.arange(n)
+        return labels, points[order]
     ds = DisjointSet(range(n))
     for x, y in pairs.tolist():
         ds.merge(x, y)
     root = np.fromiter((ds[k] for k in range(n)), np.int64, n)
-    # Representative = smallest index in the cluster (deterministic by construction order).
-    rep = np.full(n, n, dtype=np.int64)
-    np.minimum.at(rep, root, np.arange(n))
-    first = rep[root]
+    best = np.full(n, np.iinfo(np.int64).max, dtype=np.int64)
+    np.minimum.at(best, root, rank)
+    # rank is a permutation, so the cluster's representative is the point of rank best[root].
+    point_of_rank = np.empty(n, dtype=np.int64)
+    point_of_rank[rank] = np.arange(n)
+    first = point_of_rank[best[root]]
     uniq, labels = np.unique(first, return_inverse=True)
     return labels, points[uniq]
 
@@ -154,8 +171,12 @@ def planarize(
     *,
     eps: float | None = None,
     limits: Limits = DEFAULT_LIMITS,
+    _round: int = 0,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, PlanarizeReport]:
     """Planarize line soup.
+
+    Merging points can make two edges cross again (a moved endpoint swings its edges);
+    the result is then planarized again with the same ε, up to a few rounds.
 
     Args:
         segments: ``(N, 2, 2)`` endpoints.
@@ -208,7 +229,11 @@ def planarize(
     if extra:
         pts.append(np.asarray(extra))
     points = np.concatenate(pts)
-    labels, reps = _merge_points(points, eps)
+    # Points on a segment's interior (crossings, snap targets) represent their cluster
+    # before loose endpoints, so "snap onto a segment" moves the endpoint, not the line.
+    n_extra = len(points) - base
+    rank = np.concatenate([np.arange(base) + n_extra, np.arange(n_extra)])
+    labels, reps = _merge_points(points, eps, rank)
 
     best: dict[tuple[int, int], tuple[int, int]] = {}  # key -> (edge slot, segment)
     out_edges: list[tuple[int, int]] = []
@@ -250,13 +275,28 @@ def planarize(
         n_duplicate_edges=n_dup,
         n_assignment_conflicts=n_conflict,
     )
-    return (
+    result = (
         reps[used],
         remap[edges],
         np.asarray(out_assign, dtype="<U1"),
         np.asarray(out_angle, dtype=np.float64),
         report,
     )
+    if _round < 4 and find_defects(result[0], result[1]):
+        again = planarize(
+            result[0][result[1]], result[2], result[3], eps=eps, limits=limits, _round=_round + 1
+        )
+        merged = PlanarizeReport(
+            eps=eps,
+            n_input=n_in,
+            n_dropped_degenerate=n_drop + again[4].n_dropped_degenerate,
+            n_intersections=n_int + again[4].n_intersections,
+            n_merged_points=report.n_merged_points + again[4].n_merged_points,
+            n_duplicate_edges=n_dup + again[4].n_duplicate_edges,
+            n_assignment_conflicts=n_conflict + again[4].n_assignment_conflicts,
+        )
+        return (*again[:4], merged)
+    return result
 
 
 def find_defects(
@@ -306,7 +346,7 @@ def find_defects(
         li, lj = lengths[i], lengths[j]
         crossing = (
             ~shared
-            & (np.abs(denom) > 1e-300)
+            & (np.abs(denom) > 1e-9 * np.hypot(*r.T) * np.hypot(*s.T))
             & (t * li > eps)
             & ((1 - t) * li > eps)
             & (u * lj > eps)

@@ -61,7 +61,7 @@ def permuted(cp: CreasePattern, rng: np.random.Generator) -> CreasePattern:
 
 @pytest.mark.parametrize("name", CP_FILES)
 def test_canonical_is_idempotent(name: str) -> None:
-    c1, m1 = canonicalize(load(FIXTURES / name))
+    c1, _ = canonicalize(load(FIXTURES / name))
     c2, m2 = canonicalize(c1)
     assert same_cp(c1, c2)
     assert np.array_equal(m2.vertices, np.arange(c1.n_vertices))

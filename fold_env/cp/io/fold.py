@@ -18,6 +18,7 @@ plane (:mod:`fold_env.cp.develop`), keeping its vertex, edge and face indices.
 from __future__ import annotations
 
 import json
+import re
 from collections.abc import Mapping
 from typing import Any
 
@@ -57,6 +58,21 @@ def _reject_constant(name: str) -> Any:
     raise FormatError(f"{name} is not a valid JSON number (FOLD needs finite numbers)")
 
 
+#: A JSON string or one of the non-standard constants Python's json module accepts.
+_STRING_OR_CONSTANT = re.compile(r'"(?:[^"\\]|\\.)*"|NaN|-?Infinity')
+
+
+def _constant_line(text: str | bytes) -> int | None:
+    """1-based line of the first NaN/Infinity token outside a string (the one the parser
+    rejected: everything before it parsed, so strings delimit exactly)."""
+    if isinstance(text, bytes):
+        text = text.decode("utf-8", "replace")
+    for m in _STRING_OR_CONSTANT.finditer(text):
+        if not m.group(0).startswith('"'):
+            return text.count("\n", 0, m.start()) + 1
+    return None
+
+
 def parse_fold_text(
     text: str | bytes, *, source: str | None = None, limits: Limits = DEFAULT_LIMITS
 ) -> dict[str, Any]:
@@ -67,6 +83,8 @@ def parse_fold_text(
     try:
         data = json.loads(text, parse_constant=_reject_constant)
     except FormatError as exc:
+        exc.line = _constant_line(text)
+        exc.args = (exc._format(),)
         if source:
             exc.with_source(source)
         raise
@@ -107,7 +125,10 @@ def fold_frames(data: Mapping[str, Any]) -> list[dict[str, Any]]:
         resolved[i] = frame
         return frame
 
-    return [resolve(i) for i in range(len(raw))]
+    try:
+        return [resolve(i) for i in range(len(raw))]
+    except RecursionError:
+        raise FormatError("the frame_parent chain is too deep (or has a cycle)") from None
 
 
 def _classes(frame: Mapping[str, Any]) -> list[str]:
@@ -118,7 +139,9 @@ def _classes(frame: Mapping[str, Any]) -> list[str]:
 def _is_folded_form(frame: Mapping[str, Any]) -> bool:
     if "foldedForm" in _classes(frame):
         return True
-    coords = frame.get("vertices_coords") or []
+    coords = frame.get("vertices_coords")
+    if not isinstance(coords, list):
+        return False  # not a list at all: from_arrays reports the FormatError
     return any(isinstance(p, list) and len(p) == 3 and p[2] not in (0, 0.0) for p in coords)
 
 
@@ -191,7 +214,9 @@ def _repairable(exc: CreasePatternError) -> bool:
 
     if isinstance(exc, PlanarityError):
         return True
-    return isinstance(exc, GeometryError) and exc.problem.startswith(("has zero length", "duplicates edge"))
+    return isinstance(exc, GeometryError) and exc.problem.startswith(
+        ("has zero length", "duplicates edge", "joins a vertex to itself")
+    )
 
 
 def _soup_arrays(fr: Mapping[str, Any], limits: Limits) -> tuple[np.ndarray, list[str], np.ndarray | None]:

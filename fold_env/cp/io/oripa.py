@@ -71,10 +71,7 @@ def _check_size(text: str | bytes, source: str | None, limits: Limits) -> None:
 def read_file_bytes(path: str | os.PathLike[str], limits: Limits) -> bytes:
     """The bytes of a file, refusing files over ``limits.max_bytes`` before reading them."""
     p = os.fspath(path)
-    try:
-        size = os.path.getsize(p)
-    except OSError as exc:
-        raise FormatError(f"cannot read the file ({exc.strerror or exc})", source=p) from None
+    size = os.path.getsize(p)  # a missing file is an OSError, as for FOLD files
     if size > limits.max_bytes:
         raise SizeLimitError(f"{size} bytes exceed the limit of {limits.max_bytes}", source=p)
     with open(p, "rb") as fh:
