@@ -20,7 +20,9 @@ def run_json(capsys: pytest.CaptureFixture[str], *argv: str) -> dict:
 
 
 def test_info_json_counts_and_checks(capsys: pytest.CaptureFixture[str]) -> None:
-    r = run_json(capsys, "info", str(FIXTURES / "flat-folder/001_traditional_Sailboat.fold"), "--json")
+    r = run_json(
+        capsys, "info", str(FIXTURES / "flat-folder/001_traditional_Sailboat.fold"), "--json"
+    )
     assert (r["vertices"], r["edges"], r["faces"]) == (23, 42, 20)
     assert r["edges_by_assignment"] == {"B": 14, "M": 16, "V": 12}
     assert r["boundary"]["valid"] is True
@@ -29,14 +31,18 @@ def test_info_json_counts_and_checks(capsys: pytest.CaptureFixture[str]) -> None
     assert lc["maekawa_failures"] == [] and lc["odd_degree_vertices"] == []
 
 
-def test_info_reports_the_flapping_birds_real_kawasaki_error(capsys: pytest.CaptureFixture[str]) -> None:
+def test_info_reports_the_flapping_birds_real_kawasaki_error(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
     r = run_json(capsys, "info", str(FIXTURES / "origami-simulator/flappingBird.svg"), "--json")
     err = r["local_checks"]["kawasaki_max_error_deg"]
     assert 2.0 < err < 3.5, err  # INDEX: approximate coordinates, errors up to ~2.8 deg
     assert r["local_checks"]["kawasaki_failures"]
 
 
-def test_info_reports_maekawa_failure_of_the_negative_fixture(capsys: pytest.CaptureFixture[str]) -> None:
+def test_info_reports_maekawa_failure_of_the_negative_fixture(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
     r = run_json(capsys, "info", str(FIXTURES / "oriedita/square.cp"), "--json")
     assert r["local_checks"]["maekawa_failures"] != []
     assert r["local_checks"]["ok"] is False
@@ -48,7 +54,9 @@ def test_info_text_mode(capsys: pytest.CaptureFixture[str]) -> None:
     assert "faces 18" in out and "locally flat-foldable: yes" in out
 
 
-def test_info_on_a_graph_without_faces_reports_invalid_boundary(capsys: pytest.CaptureFixture[str]) -> None:
+def test_info_on_a_graph_without_faces_reports_invalid_boundary(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
     r = run_json(capsys, "info", str(FIXTURES / "rabbit-ear-mit/two-line.fold"), "--json")
     assert r["boundary"]["valid"] is False and r["faces"] == 0
 
@@ -66,12 +74,24 @@ def test_convert_fold_to_svg_and_back(tmp_path: Path, capsys: pytest.CaptureFixt
 
 def test_render_cp_writes_a_png(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "cp.png"
-    assert main(["render-cp", str(FIXTURES / "rabbit-ear-mit/crane.fold"), str(out), "--mark-violations"]) == 0
+    assert (
+        main(
+            [
+                "render-cp",
+                str(FIXTURES / "rabbit-ear-mit/crane.fold"),
+                str(out),
+                "--mark-violations",
+            ]
+        )
+        == 0
+    )
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert out.stat().st_size > 5000
 
 
-def test_bad_input_exits_2_with_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_bad_input_exits_2_with_one_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     bad = tmp_path / "bad.fold"
     bad.write_text('{"vertices_coords": [[0, 0], [1, NaN]], "edges_vertices": [[0, 1]]}')
     assert main(["info", str(bad)]) == 2
@@ -83,7 +103,14 @@ def test_bad_input_exits_2_with_one_line(tmp_path: Path, capsys: pytest.CaptureF
 
 def test_console_entry_point_runs_as_a_module() -> None:
     proc = subprocess.run(
-        [sys.executable, "-m", "learn2fold.cli", "info", str(FIXTURES / "fold/diagonal-cp.fold"), "--json"],
+        [
+            sys.executable,
+            "-m",
+            "learn2fold.cli",
+            "info",
+            str(FIXTURES / "fold/diagonal-cp.fold"),
+            "--json",
+        ],
         capture_output=True,
         text=True,
         check=False,

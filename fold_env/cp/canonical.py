@@ -114,8 +114,10 @@ def canonicalize(cp: CreasePattern, *, decimals: int = 8) -> tuple[CreasePattern
     cycles = []
     for cyc in cp.faces_vertices:
         c = [int(v_new[v]) for v in cyc]
-        k = c.index(min(c))
-        cycles.append(tuple(c[k:] + c[:k]))
+        lo = min(c)
+        # The smallest rotation starting at the smallest vertex (a face walking out and
+        # back along a dangling crease visits a vertex twice).
+        cycles.append(min(tuple(c[k:] + c[:k]) for k in range(len(c)) if c[k] == lo))
     f_order = sorted(range(cp.n_faces), key=lambda f: (sorted(cycles[f]), cycles[f]))
     f_new = np.empty(cp.n_faces, dtype=np.int64)
     f_new[np.asarray(f_order, dtype=np.int64)] = np.arange(cp.n_faces)

@@ -20,6 +20,9 @@ class Limits:
     max_edges: int = 200_000
     max_faces: int = 100_000
     max_frames: int = 10_000
+    #: Line soup with more crossings than this is refused before it is split (planarizing
+    #: 160,000 crossings takes seconds; real crease patterns have far fewer).
+    max_intersections: int = 200_000
 
 
 DEFAULT_LIMITS = Limits()

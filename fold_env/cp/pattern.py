@@ -82,9 +82,7 @@ class CreasePattern:
     edges_foldAngle: np.ndarray
     faces_vertices: tuple[tuple[int, ...], ...]
     metadata: Mapping[str, Any] = field(default_factory=dict)
-    given: frozenset[str] = frozenset(
-        {"edges_assignment", "edges_foldAngle", "faces_vertices"}
-    )
+    given: frozenset[str] = frozenset({"edges_assignment", "edges_foldAngle", "faces_vertices"})
     provenance: Mapping[str, Any] = field(default_factory=dict, compare=False)
 
     # ------------------------------------------------------------------ building
@@ -356,7 +354,9 @@ class CreasePattern:
             cur = nxt[start]
             while cur != start:
                 if cur not in left:
-                    raise BoundaryError("the boundary is not a closed loop", element=("vertex", cur))
+                    raise BoundaryError(
+                        "the boundary is not a closed loop", element=("vertex", cur)
+                    )
                 loop.append(cur)
                 left.discard(cur)
                 cur = nxt[cur]
@@ -570,7 +570,9 @@ def _as_edges(data: Any, n_v: int, limits: Limits) -> np.ndarray:
             if bad is not None:
                 raise FormatError("edge endpoints must be integers", element=("edge", bad))
             # All integers (an object array): those beyond int64 cannot be vertex indices.
-            bad = next((i for i, row in enumerate(data) if any(not 0 <= x < n_v for x in row)), None)
+            bad = next(
+                (i for i, row in enumerate(data) if any(not 0 <= x < n_v for x in row)), None
+            )
             if bad is not None:
                 raise DanglingIndexError(
                     f"refers to vertex {next(x for x in data[bad] if not 0 <= x < n_v)}, "
@@ -612,8 +614,11 @@ def _check_planar(coords: np.ndarray, edges: np.ndarray) -> None:
     defects = find_defects(coords, edges)
     if defects:
         kind, i, j = defects[0]
-        what = {"cross": "crosses edge", "touch": "ends on the interior of edge",
-                "near": "nearly coincides with vertex"}[kind]
+        what = {
+            "cross": "crosses edge",
+            "touch": "ends on the interior of edge",
+            "near": "nearly coincides with vertex",
+        }[kind]
         raise PlanarityError(
             f"{what} {j} ({len(defects)} defect(s) in all); planarize the file first",
             element=("vertex" if kind == "near" else "edge", i),
@@ -710,7 +715,16 @@ def _as_faces(
                 element=("face", f),
             )
         if len(set(cyc)) != len(cyc):
-            raise GeometryError("visits a vertex twice", element=("face", f))
+            # A traced face may walk out along a dangling crease and back (u, v, u): each
+            # side then appears once in each direction. The same side twice in the same
+            # direction is not a face boundary.
+            sides = [(cyc[i], cyc[(i + 1) % len(cyc)]) for i in range(len(cyc))]
+            if len(set(sides)) != len(sides):
+                a, b = next(x for x in sides if sides.count(x) > 1)
+                raise GeometryError(
+                    f"visits a vertex twice (side {a}-{b} twice in the same direction)",
+                    element=("face", f),
+                )
         for i in range(len(cyc)):
             a, b = cyc[i], cyc[(i + 1) % len(cyc)]
             if (a, b) not in edge_set and (b, a) not in edge_set:

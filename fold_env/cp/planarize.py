@@ -88,7 +88,9 @@ def _point_segment(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> tuple[np.ndar
     return np.hypot(*(p - proj).T), t
 
 
-def _split_params(a: np.ndarray, b: np.ndarray, eps: float) -> tuple[list[list[float]], int]:
+def _split_params(
+    a: np.ndarray, b: np.ndarray, eps: float, max_intersections: int
+) -> tuple[list[list[float]], int]:
     """Per segment, the parameters t in (0, 1) where it must be split."""
     n = len(a)
     params: list[list[float]] = [[] for _ in range(n)]
@@ -120,21 +122,22 @@ def _split_params(a: np.ndarray, b: np.ndarray, eps: float) -> tuple[list[list[f
         t = _cross(qp, s) / denom
         u = _cross(qp, r) / denom
     li, lj = lengths[i], lengths[j]
-    inside = (
-        ok
-        & (t * li > eps)
-        & ((1 - t) * li > eps)
-        & (u * lj > eps)
-        & ((1 - u) * lj > eps)
-    )
-    for k in np.flatnonzero(inside):
+    inside = ok & (t * li > eps) & ((1 - t) * li > eps) & (u * lj > eps) & ((1 - u) * lj > eps)
+    hits = np.flatnonzero(inside)
+    if len(hits) > max_intersections:
+        raise SizeLimitError(
+            f"{len(hits)} crossings exceed the limit of {max_intersections} (Limits.max_intersections)"
+        )
+    for k in hits:
         params[i[k]].append(float(t[k]))
         params[j[k]].append(float(u[k]))
         n_int += 1
     return params, n_int
 
 
-def _merge_points(points: np.ndarray, eps: float, rank: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _merge_points(
+    points: np.ndarray, eps: float, rank: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """Single-linkage clusters of points closer than eps.
 
     Returns ``(labels, representatives)``; each cluster is represented by its member of
@@ -212,7 +215,7 @@ def planarize(
     if eps is None:
         eps = float(lengths.min()) / 300.0
 
-    params, n_int = _split_params(a, b, eps)
+    params, n_int = _split_params(a, b, eps, limits.max_intersections)
     # Points: all endpoints first (segment order), then split points.
     pts = [a, b]
     seg_pts: list[list[tuple[float, int]]] = []
@@ -329,12 +332,11 @@ def find_defects(
         for src, dst in ((i, j), (j, i)):
             for end_col, end in ((0, a), (1, b)):
                 dist, t = _point_segment(end[src], a[dst], b[dst])
-                own = (edges[src, end_col] == edges[dst, 0]) | (edges[src, end_col] == edges[dst, 1])
+                own = (edges[src, end_col] == edges[dst, 0]) | (
+                    edges[src, end_col] == edges[dst, 1]
+                )
                 inner = (
-                    ~own
-                    & (dist <= eps)
-                    & (t * lengths[dst] > eps)
-                    & ((1 - t) * lengths[dst] > eps)
+                    ~own & (dist <= eps) & (t * lengths[dst] > eps) & ((1 - t) * lengths[dst] > eps)
                 )
                 defects += [("touch", int(src[k]), int(dst[k])) for k in np.flatnonzero(inner)]
         p, r = a[i], b[i] - a[i]

@@ -65,7 +65,9 @@ def plot_cp(
     ax.add_collection(LineCollection(segs[order], colors=colors, linewidths=widths))
     if highlight_edges is not None and len(highlight_edges):
         ax.add_collection(
-            LineCollection(segs[np.asarray(highlight_edges)], colors="#ff9f1c", linewidths=4, zorder=0)
+            LineCollection(
+                segs[np.asarray(highlight_edges)], colors="#ff9f1c", linewidths=4, zorder=0
+            )
         )
     if highlight_vertices is not None and len(highlight_vertices):
         p = cp.vertices_coords[np.asarray(highlight_vertices)]

@@ -13,8 +13,12 @@ from fold_env.cp import canonicalize, load, save
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("convert", help="convert a crease pattern to FOLD or SVG",
-                       description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = sub.add_parser(
+        "convert",
+        help="convert a crease pattern to FOLD or SVG",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     p.add_argument("input", help="a .fold, .cp, .opx or .svg file")
     p.add_argument("output", help="the .fold or .svg file to write")
     p.add_argument("--canonical", action="store_true", help="reindex in canonical order")

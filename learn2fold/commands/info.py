@@ -13,22 +13,34 @@ import json
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from fold_env.cp import BoundaryError, CreasePattern, load, local_checks
 from fold_env.cp.checks import DEFAULT_KAWASAKI_TOL_DEG
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("info", help="summarize a crease-pattern file", description=__doc__,
-                       formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = sub.add_parser(
+        "info",
+        help="summarize a crease-pattern file",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     p.add_argument("file", help="a .fold, .cp, .opx or .svg file")
     p.add_argument("--json", action="store_true", help="print JSON instead of text")
     p.add_argument("--frame", type=int, default=None, help="FOLD frame to read (default: the CP)")
-    p.add_argument("--kawasaki-tol", type=float, default=DEFAULT_KAWASAKI_TOL_DEG,
-                   help="Kawasaki tolerance in degrees for the failure list (default: %(default).2e)")
+    p.add_argument(
+        "--kawasaki-tol",
+        type=float,
+        default=DEFAULT_KAWASAKI_TOL_DEG,
+        help="Kawasaki tolerance in degrees for the failure list (default: %(default).2e)",
+    )
     p.set_defaults(run=run)
 
 
-def describe(cp: CreasePattern, *, kawasaki_tol_deg: float = DEFAULT_KAWASAKI_TOL_DEG) -> dict[str, Any]:
+def describe(
+    cp: CreasePattern, *, kawasaki_tol_deg: float = DEFAULT_KAWASAKI_TOL_DEG
+) -> dict[str, Any]:
     """The info report of a crease pattern as a JSON-ready dict."""
     try:
         loop = cp.boundary_loop
@@ -45,6 +57,10 @@ def describe(cp: CreasePattern, *, kawasaki_tol_deg: float = DEFAULT_KAWASAKI_TO
         "edges": cp.n_edges,
         "edges_by_assignment": {k: v for k, v in cp.assignment_counts().items() if v},
         "faces": cp.n_faces,
+        # Creases with the same face on both sides end inside a face (they cannot fold).
+        "dangling_edges": np.flatnonzero(
+            (cp.edges_faces[:, 0] == cp.edges_faces[:, 1]) & (cp.edges_faces[:, 0] >= 0)
+        ).tolist(),
         "boundary": boundary,
         "local_checks": checks,
         "loading": prov,
@@ -63,7 +79,9 @@ def run(args: argparse.Namespace) -> int:
     lines = [
         f"{report['file']}" + (f"  ({report['title']})" if report["title"] else ""),
         f"  vertices {report['vertices']}   edges {report['edges']} ({by})   faces {report['faces']}",
-        "  boundary: " + (f"simple polygon, {b['vertices']} vertices" if b["valid"] else f"INVALID: {b['error']}"),
+        "  boundary: "
+        + (f"simple polygon, {b['vertices']} vertices" if b["valid"] else f"INVALID: {b['error']}"),
+        f"  dangling creases (ending inside a face): {len(report['dangling_edges'])}",
         f"  Kawasaki: max error {lc['kawasaki_max_error_deg']:.4g} deg over "
         f"{lc['interior_vertices']} interior vertices; {len(lc['kawasaki_failures'])} over "
         f"{lc['kawasaki_tol_deg']:.2g} deg",

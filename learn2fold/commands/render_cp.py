@@ -15,12 +15,19 @@ from fold_env.render import save_cp_png
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("render-cp", help="draw a crease pattern to PNG", description=__doc__,
-                       formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = sub.add_parser(
+        "render-cp",
+        help="draw a crease pattern to PNG",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     p.add_argument("file", help="a .fold, .cp, .opx or .svg file")
     p.add_argument("output", help="the .png file to write")
-    p.add_argument("--mark-violations", action="store_true",
-                   help="circle vertices that fail Kawasaki, Maekawa or the degree check")
+    p.add_argument(
+        "--mark-violations",
+        action="store_true",
+        help="circle vertices that fail Kawasaki, Maekawa or the degree check",
+    )
     p.add_argument("--frame", type=int, default=None, help="FOLD frame to read")
     p.set_defaults(run=run)
 

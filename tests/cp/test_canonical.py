@@ -149,3 +149,34 @@ def test_orbit_size_is_eight_over_the_stabilizer() -> None:
 def test_unknown_symmetry_is_a_clear_error() -> None:
     with pytest.raises(KeyError, match="unknown symmetry"):
         apply_symmetry(load(FIXTURES / "fold/diagonal-cp.fold"), "rot45")
+
+
+def _all_sheet_fixtures() -> list[str]:
+    from conftest import fixture_rows
+
+    names = []
+    for name in sorted(fixture_rows()):
+        cp = load(FIXTURES / name)
+        if cp.is_sheet:
+            names.append(name)
+    return names
+
+
+ALL_SHEETS = _all_sheet_fixtures()
+
+
+@pytest.mark.parametrize("name", ALL_SHEETS)
+def test_every_fixture_canonical_form_is_order_and_symmetry_consistent(name: str) -> None:
+    cp = load(FIXTURES / name)
+    canon, _ = canonicalize(cp)
+    assert same_cp(canonicalize(canon)[0], canon)
+    for seed in range(3):
+        assert same_cp(canonicalize(permuted(cp, np.random.default_rng(seed)))[0], canon)
+    for sym in SYMMETRIES:
+        gcanon, m = symmetry_map(cp, sym)
+        moved = apply_symmetry(canon, sym)
+        assert np.allclose(
+            gcanon.vertices_coords[m.vertices], moved.vertices_coords, atol=1e-9 * cp.scale
+        )
+        assert np.array_equal(gcanon.edges_assignment[m.edges], canon.edges_assignment)
+        assert (gcanon.faces_area > 0).all()

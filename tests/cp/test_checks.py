@@ -18,8 +18,16 @@ def single_vertex(angles_deg: list[float], assign: list[str], centre=(0.5, 0.5))
         d = np.array([np.cos(a), np.sin(a)])
         # Run to the square's edge.
         t = min(
-            (1 - centre[0]) / d[0] if d[0] > 1e-12 else np.inf if d[0] >= -1e-12 else -centre[0] / d[0],
-            (1 - centre[1]) / d[1] if d[1] > 1e-12 else np.inf if d[1] >= -1e-12 else -centre[1] / d[1],
+            (1 - centre[0]) / d[0]
+            if d[0] > 1e-12
+            else np.inf
+            if d[0] >= -1e-12
+            else -centre[0] / d[0],
+            (1 - centre[1]) / d[1]
+            if d[1] > 1e-12
+            else np.inf
+            if d[1] >= -1e-12
+            else -centre[1] / d[1],
         )
         lines.append((centre, tuple(np.asarray(centre) + t * d)))
     return cp_from_segments(np.asarray([*SQUARE, *lines], float), ["B"] * 4 + assign)

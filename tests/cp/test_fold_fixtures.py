@@ -14,7 +14,12 @@ from fold_env.cp.io.fold import dumps_fold, parse_fold_text
 ROWS = fixture_rows()
 FOLD_FILES = sorted(k for k in ROWS if k.endswith(".fold"))
 # Files whose data are not a CP in FOLD's conventions; their CP is derived on load.
-DEVELOPED = {"fold/box.fold", "fold/simple.fold", "fold/squaretwist.fold", "fold/diagonal-folded.fold"}
+DEVELOPED = {
+    "fold/box.fold",
+    "fold/simple.fold",
+    "fold/squaretwist.fold",
+    "fold/diagonal-folded.fold",
+}
 REORIENTED = {"rabbit-ear-mit/bird-base-3d.fold"}  # all faces clockwise in the file
 PLANARIZED = {"rabbit-ear-mit/two-line.fold"}  # a zero-length edge and coincident vertices
 
@@ -140,11 +145,7 @@ def test_multi_frame_file_picks_the_crease_pattern_frame() -> None:
 
 @pytest.mark.parametrize(
     "name",
-    [
-        n
-        for n in FOLD_FILES
-        if n.startswith("flat-folder/") and ROWS[n]["claim"].startswith("yes")
-    ],
+    [n for n in FOLD_FILES if n.startswith("flat-folder/") and ROWS[n]["claim"].startswith("yes")],
 )
 def test_flat_foldable_flat_folder_cps_pass_kawasaki_within_005_deg(name: str) -> None:
     report = local_checks(load(FIXTURES / name))

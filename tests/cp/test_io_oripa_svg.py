@@ -26,9 +26,7 @@ from fold_env.cp.limits import Limits
 from fold_env.cp.pattern import CreasePattern
 
 FIXTURES = Path(__file__).parent.parent / "fixtures"
-LINE_FIXTURES = sorted(
-    p for ext in ("svg", "cp", "opx") for p in FIXTURES.glob(f"*/*.{ext}")
-)
+LINE_FIXTURES = sorted(p for ext in ("svg", "cp", "opx") for p in FIXTURES.glob(f"*/*.{ext}"))
 
 
 def _index_stats() -> dict[str, tuple[int, int, int, dict[str, int]]]:
@@ -39,11 +37,17 @@ def _index_stats() -> dict[str, tuple[int, int, int, dict[str, int]]]:
     for line in text.splitlines():
         if line.startswith("## "):
             section = line.split()[1].rstrip("/")
-        m = re.match(r"\| (\S+\.(?:svg|cp|opx)) \|.*\| V=(\d+) E=(\d+) F=(\d+) \[([^\]]*)\] \|", line)
+        m = re.match(
+            r"\| (\S+\.(?:svg|cp|opx)) \|.*\| V=(\d+) E=(\d+) F=(\d+) \[([^\]]*)\] \|", line
+        )
         if m:
             counts = {a[0]: int(a[1:]) for a in m.group(5).split(",") if a}
-            out[f"{section}/{m.group(1)}"] = (int(m.group(2)), int(m.group(3)), int(m.group(4)),
-                                              counts)
+            out[f"{section}/{m.group(1)}"] = (
+                int(m.group(2)),
+                int(m.group(3)),
+                int(m.group(4)),
+                counts,
+            )
     return out
 
 
@@ -64,8 +68,11 @@ def _counts(cp: CreasePattern) -> dict[str, int]:
 # ---------------------------------------------------------------------- fixtures
 def test_fixture_set_is_present() -> None:
     names = {_rel(p) for p in LINE_FIXTURES}
-    assert {"oriedita/birdbase.cp", "flat-folder/grid_assigned.opx",
-            "origami-simulator/waterbombBase.svg"} <= names
+    assert {
+        "oriedita/birdbase.cp",
+        "flat-folder/grid_assigned.opx",
+        "origami-simulator/waterbombBase.svg",
+    } <= names
     assert set(INDEX) <= names
 
 
@@ -133,8 +140,11 @@ def test_cp_coordinates_are_used_as_given() -> None:
     lo, hi = cp.vertices_coords.min(axis=0), cp.vertices_coords.max(axis=0)
     np.testing.assert_allclose(lo, [-200, -200], atol=1e-9)
     np.testing.assert_allclose(hi, [200, 200], atol=1e-9)
-    assert cp.metadata == {"file_spec": 1.2, "frame_classes": ["creasePattern"],
-                           "l2f:source_format": "cp"}
+    assert cp.metadata == {
+        "file_spec": 1.2,
+        "frame_classes": ["creasePattern"],
+        "l2f:source_format": "cp",
+    }
     # square.cp: valley from (200, 200) to the centre, mountain from the centre to (-200, -200).
     sq = read_cp(FIXTURES / "oriedita" / "square.cp")
     mid = sq.vertices_coords[sq.edges_vertices].mean(axis=1)
@@ -202,8 +212,12 @@ def test_y_flip_gives_ccw_faces_and_keeps_up_down_placement() -> None:
 def _segments(cp: CreasePattern, kind: str) -> set[tuple[float, ...]]:
     out = set()
     for u, v in cp.edges_vertices[cp.edges_assignment == kind].tolist():
-        a, b = sorted([tuple(np.round(cp.vertices_coords[u], 6) + 0.0),
-                       tuple(np.round(cp.vertices_coords[v], 6) + 0.0)])
+        a, b = sorted(
+            [
+                tuple(np.round(cp.vertices_coords[u], 6) + 0.0),
+                tuple(np.round(cp.vertices_coords[v], 6) + 0.0),
+            ]
+        )
         out.add(a + b)
     return out
 
@@ -386,8 +400,9 @@ def test_svg_round_trip(name: str) -> None:
     assert sorted(match.tolist()) == list(range(cp.n_edges))
     assert (cp2.edges_assignment[match] == cp.edges_assignment).all()
     folded = np.isin(cp.edges_assignment, ["M", "V"])
-    np.testing.assert_allclose(cp2.edges_foldAngle[match][folded], cp.edges_foldAngle[folded],
-                               atol=1e-6)
+    np.testing.assert_allclose(
+        cp2.edges_foldAngle[match][folded], cp.edges_foldAngle[folded], atol=1e-6
+    )
     # The sorted rounded midpoint lists agree too.
     ra = sorted(map(tuple, np.round(a, 5).tolist()))
     rb = sorted(map(tuple, np.round(b, 5).tolist()))
@@ -412,7 +427,9 @@ def test_export_format_details(tmp_path: Path) -> None:
     save(cp, tmp_path / "wb2.svg")
     back = load(tmp_path / "wb2.svg")
     assert _counts(back) == _counts(cp)
-    assert list(tmp_path.iterdir()) and not any(p.name.startswith(".tmp-") for p in tmp_path.iterdir())
+    assert list(tmp_path.iterdir()) and not any(
+        p.name.startswith(".tmp-") for p in tmp_path.iterdir()
+    )
 
 
 def test_export_writes_the_title_and_all_colours() -> None:
@@ -496,12 +513,14 @@ def test_size_limits() -> None:
 
 
 def _opx(lines: list[tuple[int | None, float, float, float, float]]) -> str:
-    out = ['<?xml version="1.0" encoding="UTF-8"?>',
-           '<java version="1.8.0" class="java.beans.XMLDecoder">',
-           ' <object class="oripa.DataSet" id="DataSet0">',
-           '  <void class="oripa.DataSet" method="getField"><string>lines</string>',
-           '   <void method="set"><object idref="DataSet0"/>',
-           f'    <array class="oripa.OriLineProxy" length="{len(lines)}">']
+    out = [
+        '<?xml version="1.0" encoding="UTF-8"?>',
+        '<java version="1.8.0" class="java.beans.XMLDecoder">',
+        ' <object class="oripa.DataSet" id="DataSet0">',
+        '  <void class="oripa.DataSet" method="getField"><string>lines</string>',
+        '   <void method="set"><object idref="DataSet0"/>',
+        f'    <array class="oripa.OriLineProxy" length="{len(lines)}">',
+    ]
     for i, (t, x0, y0, x1, y1) in enumerate(lines):
         out.append(f'     <void index="{i}"><object class="oripa.OriLineProxy">')
         if t is not None:
@@ -523,8 +542,9 @@ def test_opx_types_and_defaults() -> None:
     # Type 4 -> U; type 0 and the proxy without a type (default 0) are aux lines: dropped.
     assert _counts(cp) == {"B": 4, "U": 1}
     assert cp.n_faces == 2
-    cp = parse_opx_text(_opx([(9, *s[1:]) for s in SQUARE_OPX] + [(2, 0, 0, 1, 1),
-                                                                   (3, 1, 0, 0, 1)]))
+    cp = parse_opx_text(
+        _opx([(9, *s[1:]) for s in SQUARE_OPX] + [(2, 0, 0, 1, 1), (3, 1, 0, 0, 1)])
+    )
     assert _counts(cp) == {"B": 4, "M": 2, "V": 2}  # type 9 (cut model) -> B
     assert cp.n_faces == 4
 
@@ -567,11 +587,14 @@ def test_opx_truncated_and_empty(tmp_path: Path) -> None:
 SVG_HEAD = '<svg xmlns="http://www.w3.org/2000/svg">\n'
 
 
-@pytest.mark.parametrize("cmd", ["C 1 1 2 2 3 3", "q1 1 2 2", "A 5 5 0 0 1 10 10", "S1 1 2 2",
-                                 "T 3 3"])
+@pytest.mark.parametrize(
+    "cmd", ["C 1 1 2 2 3 3", "q1 1 2 2", "A 5 5 0 0 1 10 10", "S1 1 2 2", "T 3 3"]
+)
 def test_svg_curved_path_is_an_error(cmd: str) -> None:
-    text = (SVG_HEAD + '<rect width="10" height="10" stroke="black"/>\n'
-            f'<path id="curly" d="M0 0 L 5 5 {cmd}" stroke="red"/>\n</svg>')
+    text = (
+        SVG_HEAD + '<rect width="10" height="10" stroke="black"/>\n'
+        f'<path id="curly" d="M0 0 L 5 5 {cmd}" stroke="red"/>\n</svg>'
+    )
     err = _raises(FormatError, parse_svg_text, text, source="c.svg")
     assert "curved path segments" in str(err)
     assert err.line == 3 and err.source == "c.svg"
@@ -601,15 +624,21 @@ def test_svg_malformed_elements(body: str, what: str) -> None:
 
 
 def test_svg_refuses_entities_but_accepts_a_plain_doctype() -> None:
-    plain = ('<?xml version="1.0"?>\n<!DOCTYPE svg PUBLIC "-//W3C//DTD SVG 1.1//EN" '
-             '"http://www.w3.org/Graphics/SVG/1.1/DTD/svg11.dtd">\n' + SVG_HEAD
-             + '<rect width="1" height="1" stroke="#000"/></svg>')
+    plain = (
+        '<?xml version="1.0"?>\n<!DOCTYPE svg PUBLIC "-//W3C//DTD SVG 1.1//EN" '
+        '"http://www.w3.org/Graphics/SVG/1.1/DTD/svg11.dtd">\n'
+        + SVG_HEAD
+        + '<rect width="1" height="1" stroke="#000"/></svg>'
+    )
     assert parse_svg_text(plain).n_faces == 1
-    bomb = ('<?xml version="1.0"?>\n<!DOCTYPE svg [\n <!ENTITY a "red">\n]>\n' + SVG_HEAD
-            + '<rect width="1" height="1" stroke="&a;"/></svg>')
+    bomb = (
+        '<?xml version="1.0"?>\n<!DOCTYPE svg [\n <!ENTITY a "red">\n]>\n'
+        + SVG_HEAD
+        + '<rect width="1" height="1" stroke="&a;"/></svg>'
+    )
     err = _raises(FormatError, parse_svg_text, bomb)
     assert "not allowed" in str(err) and err.line is not None
-    subset = '<!DOCTYPE svg [ ]>\n' + SVG_HEAD + '<rect width="1" height="1" stroke="#000"/></svg>'
+    subset = "<!DOCTYPE svg [ ]>\n" + SVG_HEAD + '<rect width="1" height="1" stroke="#000"/></svg>'
     assert "internal subset" in str(_raises(FormatError, parse_svg_text, subset))
 
 
@@ -628,8 +657,11 @@ def test_svg_truncated_empty_and_not_svg(tmp_path: Path) -> None:
 
 
 def test_svg_latin1_encoding_declaration_is_honoured() -> None:
-    text = ('<?xml version="1.0" encoding="ISO-8859-1"?>\n' + SVG_HEAD
-            + '<title>Caf\u00e9</title><rect width="1" height="1" stroke="#000"/></svg>')
+    text = (
+        '<?xml version="1.0" encoding="ISO-8859-1"?>\n'
+        + SVG_HEAD
+        + '<title>Caf\u00e9</title><rect width="1" height="1" stroke="#000"/></svg>'
+    )
     cp = parse_svg_text(text.encode("latin-1"))
     assert cp.metadata["frame_title"] == "Caf\u00e9"
 
@@ -644,8 +676,9 @@ def test_svg_doctype_subset_is_caught_by_the_parser_too() -> None:
 
 def test_deeply_nested_groups_do_not_recurse() -> None:
     n = 20000
-    text = (SVG_HEAD + "<g>" * n + '<rect width="1" height="1" stroke="black"/>' + "</g>" * n
-            + "</svg>")
+    text = (
+        SVG_HEAD + "<g>" * n + '<rect width="1" height="1" stroke="black"/>' + "</g>" * n + "</svg>"
+    )
     assert parse_svg_text(text).n_faces == 1
     _raises(SizeLimitError, parse_svg_text, text, limits=Limits(max_edges=1000))
 
@@ -663,7 +696,8 @@ def test_translate_scale_mirror_keep_the_pattern(
     cp = load(FIXTURES / "oriedita" / "birdbase.cp")
     sy = -scale if mirror else scale
     text = svg_from_cp(cp).replace(
-        "  <g ", f'  <g transform="translate({tx!r} {ty!r}) scale({scale!r},{sy!r})" ', 1)
+        "  <g ", f'  <g transform="translate({tx!r} {ty!r}) scale({scale!r},{sy!r})" ', 1
+    )
     cp2 = parse_svg_text(text)
     assert (cp2.n_vertices, cp2.n_edges, cp2.n_faces) == (cp.n_vertices, cp.n_edges, cp.n_faces)
     assert _counts(cp2) == _counts(cp)
@@ -673,11 +707,12 @@ def test_translate_scale_mirror_keep_the_pattern(
 
 
 def test_collinear_segments_sharing_an_endpoint_are_not_split() -> None:
-    text = (SVG_HEAD
-            + '<line x1="681.3038951537146" y1="1351.318314800769" x2="673.6688751431611" '
-              'y2="1082.1877772245039" stroke="blue"/>\n'
-            + '<line x1="662.8713262942186" y1="701.5797208991602" x2="673.6688751431611" '
-              'y2="1082.1877772245039" stroke="red"/>\n</svg>')
+    text = (
+        SVG_HEAD + '<line x1="681.3038951537146" y1="1351.318314800769" x2="673.6688751431611" '
+        'y2="1082.1877772245039" stroke="blue"/>\n'
+        + '<line x1="662.8713262942186" y1="701.5797208991602" x2="673.6688751431611" '
+        'y2="1082.1877772245039" stroke="red"/>\n</svg>'
+    )
     cp = parse_svg_text(text)
     assert (cp.n_vertices, cp.n_edges) == (3, 2)
 

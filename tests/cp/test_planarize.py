@@ -97,7 +97,11 @@ def test_random_soup_planarizes_to_a_defect_free_sheet(raw: list) -> None:
     assert len(cp.boundary_loop) == int(cp.edges_is_boundary.sum())
     # Planarizing the result again changes nothing.
     again = soup(cp.vertices_coords[cp.edges_vertices], cp.edges_assignment.tolist())
-    assert (again.n_vertices, again.n_edges, again.n_faces) == (cp.n_vertices, cp.n_edges, cp.n_faces)
+    assert (again.n_vertices, again.n_edges, again.n_faces) == (
+        cp.n_vertices,
+        cp.n_edges,
+        cp.n_faces,
+    )
 
 
 def test_large_soup_uses_the_tree_path() -> None:

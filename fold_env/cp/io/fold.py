@@ -98,8 +98,9 @@ def parse_fold_text(
     if not isinstance(frames, list) or not all(isinstance(f, dict) for f in frames):
         raise FormatError("file_frames must be a list of objects", source=source)
     if len(frames) > limits.max_frames:
-        raise SizeLimitError(f"{len(frames)} frames exceed the limit of {limits.max_frames}",
-                             source=source)
+        raise SizeLimitError(
+            f"{len(frames)} frames exceed the limit of {limits.max_frames}", source=source
+        )
     return data
 
 
@@ -119,7 +120,9 @@ def fold_frames(data: Mapping[str, Any]) -> list[dict[str, Any]]:
                 raise FormatError(f"frame {i}: frame_parent {parent!r} does not exist")
             if depth > len(raw):
                 raise FormatError(f"frame {i}: frame_parent chain has a cycle")
-            base = {k: v for k, v in resolve(parent, depth + 1).items() if not k.startswith("file_")}
+            base = {
+                k: v for k, v in resolve(parent, depth + 1).items() if not k.startswith("file_")
+            }
             base.update(frame)
             frame = base
         resolved[i] = frame
@@ -164,11 +167,15 @@ def cp_from_fold(
         fr = frames[idx]
         for key in ("vertices_coords", "edges_vertices"):
             if key not in fr:
-                raise FormatError(f"missing required key {key!r}" + (f" in frame {idx}" if idx else ""))
+                raise FormatError(
+                    f"missing required key {key!r}" + (f" in frame {idx}" if idx else "")
+                )
         meta = {k: v for k, v in fr.items() if k not in PRIMARY_KEYS}
         if idx > 0:
             meta = {k: v for k, v in meta.items() if not k.startswith("frame_")} | {
-                k: v for k, v in fr.items() if k.startswith("frame_") and k not in ("frame_parent", "frame_inherit")
+                k: v
+                for k, v in fr.items()
+                if k.startswith("frame_") and k not in ("frame_parent", "frame_inherit")
             }
         kwargs = dict(
             edges_assignment=fr.get("edges_assignment"),
@@ -182,14 +189,20 @@ def cp_from_fold(
             meta = {k: v for k, v in meta.items() if not k.startswith(INDEXED_PREFIXES)}
             meta["frame_classes"] = ["creasePattern"]
             return CreasePattern.from_arrays(
-                coords2, fr["edges_vertices"], faces_vertices=fr["faces_vertices"],
-                metadata=meta, provenance={"developed": f"frame {idx} was a folded form"},
+                coords2,
+                fr["edges_vertices"],
+                faces_vertices=fr["faces_vertices"],
+                metadata=meta,
+                provenance={"developed": f"frame {idx} was a folded form"},
                 **kwargs,
             )
         if "faces_vertices" in fr:
             return CreasePattern.from_arrays(
-                fr["vertices_coords"], fr["edges_vertices"], faces_vertices=fr["faces_vertices"],
-                metadata=meta, **kwargs,
+                fr["vertices_coords"],
+                fr["edges_vertices"],
+                faces_vertices=fr["faces_vertices"],
+                metadata=meta,
+                **kwargs,
             )
         try:
             return CreasePattern.from_arrays(
@@ -219,7 +232,9 @@ def _repairable(exc: CreasePatternError) -> bool:
     )
 
 
-def _soup_arrays(fr: Mapping[str, Any], limits: Limits) -> tuple[np.ndarray, list[str], np.ndarray | None]:
+def _soup_arrays(
+    fr: Mapping[str, Any], limits: Limits
+) -> tuple[np.ndarray, list[str], np.ndarray | None]:
     from ..pattern import _as_angles, _as_assignment, _as_coords, _as_edges
 
     coords = _as_coords(fr["vertices_coords"], limits)
@@ -237,7 +252,9 @@ def _soup_arrays(fr: Mapping[str, Any], limits: Limits) -> tuple[np.ndarray, lis
         if fr.get("edges_assignment") is not None
         else ["U"] * n_e
     )
-    angles = _as_angles(fr["edges_foldAngle"], n_e) if fr.get("edges_foldAngle") is not None else None
+    angles = (
+        _as_angles(fr["edges_foldAngle"], n_e) if fr.get("edges_foldAngle") is not None else None
+    )
     return coords[edges], assign, angles
 
 
@@ -246,8 +263,9 @@ def read_fold(
 ) -> CreasePattern:
     """Load the crease pattern of a ``.fold`` file."""
     data = _read_bytes(path, limits)
-    return cp_from_fold(parse_fold_text(data, source=path, limits=limits), frame=frame,
-                        source=path, limits=limits)
+    return cp_from_fold(
+        parse_fold_text(data, source=path, limits=limits), frame=frame, source=path, limits=limits
+    )
 
 
 def _read_bytes(path: str, limits: Limits) -> bytes:
@@ -270,7 +288,9 @@ def dumps_fold(data: Mapping[str, Any], *, indent: int | None = None) -> str:
     return json.dumps(data, indent=indent, allow_nan=False)
 
 
-def write_fold(data: Mapping[str, Any] | CreasePattern, path: str, *, indent: int | None = None) -> None:
+def write_fold(
+    data: Mapping[str, Any] | CreasePattern, path: str, *, indent: int | None = None
+) -> None:
     """Write FOLD atomically (temp file + rename)."""
     if isinstance(data, CreasePattern):
         data = data.to_fold()

@@ -128,17 +128,26 @@ def refuse_xml_declarations(
     """
     pos = text.find("<!ENTITY")
     if pos >= 0:
-        raise FormatError("XML entity declarations are not allowed", source=source,
-                          line=text.count("\n", 0, pos) + 1)
+        raise FormatError(
+            "XML entity declarations are not allowed",
+            source=source,
+            line=text.count("\n", 0, pos) + 1,
+        )
     m = _DOCTYPE_SUBSET.search(text)
     if m is None and not allow_plain_doctype:
         pos = text.find("<!DOCTYPE")
         if pos >= 0:
-            raise FormatError("XML DOCTYPE declarations are not allowed", source=source,
-                              line=text.count("\n", 0, pos) + 1)
+            raise FormatError(
+                "XML DOCTYPE declarations are not allowed",
+                source=source,
+                line=text.count("\n", 0, pos) + 1,
+            )
     if m is not None:
-        raise FormatError("XML DOCTYPE declarations with an internal subset are not allowed",
-                          source=source, line=text.count("\n", 0, m.start()) + 1)
+        raise FormatError(
+            "XML DOCTYPE declarations with an internal subset are not allowed",
+            source=source,
+            line=text.count("\n", 0, m.start()) + 1,
+        )
 
 
 def _parse_float(tok: str) -> float | None:
@@ -157,8 +166,9 @@ def parse_cp_text(
     if n_lines == 0:
         raise FormatError("the file is empty (no lines)", source=source)
     if n_lines > limits.max_edges:
-        raise SizeLimitError(f"{n_lines} lines exceed the limit of {limits.max_edges}",
-                             source=source)
+        raise SizeLimitError(
+            f"{n_lines} lines exceed the limit of {limits.max_edges}", source=source
+        )
     segments: list[tuple[tuple[float, float], tuple[float, float]]] = []
     assignments: list[str] = []
     for lineno, row in enumerate(rows, start=1):
@@ -168,17 +178,20 @@ def parse_cp_text(
         if len(fields) != 5:
             raise FormatError(
                 f"expected 5 fields 'type x0 y0 x1 y1', found {len(fields)}",
-                source=source, line=lineno,
+                source=source,
+                line=lineno,
             )
         if not _INT.match(fields[0]):
-            raise FormatError(f"line type {fields[0]!r} is not an integer",
-                              source=source, line=lineno)
+            raise FormatError(
+                f"line type {fields[0]!r} is not an integer", source=source, line=lineno
+            )
         coords = []
         for tok in fields[1:]:
             val = _parse_float(tok)
             if val is None:
-                raise FormatError(f"coordinate {tok!r} is not a finite number",
-                                  source=source, line=lineno)
+                raise FormatError(
+                    f"coordinate {tok!r} is not a finite number", source=source, line=lineno
+                )
             coords.append(val)
         kind = CP_TYPES.get(int(fields[0]))
         if kind is None:
@@ -187,10 +200,12 @@ def parse_cp_text(
         segments.append(((x0, y0), (x1, y1)))
         assignments.append(kind)
     if not segments:
-        raise FormatError("the file has only auxiliary lines (types other than 1, 2, 3)",
-                          source=source)
-    return cp_from_segments(segments, assignments, metadata=_metadata("cp"), source=source,
-                            limits=limits)
+        raise FormatError(
+            "the file has only auxiliary lines (types other than 1, 2, 3)", source=source
+        )
+    return cp_from_segments(
+        segments, assignments, metadata=_metadata("cp"), source=source, limits=limits
+    )
 
 
 def read_cp(path: str | os.PathLike[str], *, limits: Limits = DEFAULT_LIMITS) -> CreasePattern:
@@ -218,14 +233,14 @@ def _proxy_values(obj: ET.Element, k: int, source: str | None) -> dict[str, floa
         raw = (child.text or "").strip()
         if prop == "type":
             if _local(child.tag) not in ("int", "short", "long", "byte") or not _INT.match(raw):
-                raise FormatError(f"line proxy {k}: type {raw!r} is not an integer",
-                                  source=source)
+                raise FormatError(f"line proxy {k}: type {raw!r} is not an integer", source=source)
             values[prop] = int(raw)
         else:
             val = _parse_float(raw)
             if val is None:
-                raise FormatError(f"line proxy {k}: {prop} {raw!r} is not a finite number",
-                                  source=source)
+                raise FormatError(
+                    f"line proxy {k}: {prop} {raw!r} is not a finite number", source=source
+                )
             values[prop] = val
     return values
 
@@ -261,12 +276,14 @@ def parse_opx_text(
         segments.append(((v["x0"], v["y0"]), (v["x1"], v["y1"])))
         assignments.append(kind)
     if k < 0:
-        raise FormatError("no oripa.OriLineProxy lines found (is this an ORIPA .opx file?)",
-                          source=source)
+        raise FormatError(
+            "no oripa.OriLineProxy lines found (is this an ORIPA .opx file?)", source=source
+        )
     if not segments:
         raise FormatError("the file has only auxiliary lines", source=source)
-    return cp_from_segments(segments, assignments, metadata=_metadata("opx"), source=source,
-                            limits=limits)
+    return cp_from_segments(
+        segments, assignments, metadata=_metadata("opx"), source=source, limits=limits
+    )
 
 
 def read_opx(path: str | os.PathLike[str], *, limits: Limits = DEFAULT_LIMITS) -> CreasePattern:

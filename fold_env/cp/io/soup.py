@@ -37,12 +37,20 @@ def cp_from_segments(
         raise FormatError("the file contains no lines", source=source)
     try:
         coords, edges, assign, angles, report = planarize(
-            seg, list(assignments), None if fold_angles is None else np.asarray(fold_angles),
-            eps=eps, limits=limits,
+            seg,
+            list(assignments),
+            None if fold_angles is None else np.asarray(fold_angles),
+            eps=eps,
+            limits=limits,
         )
+        if len(edges) == 0:
+            raise FormatError(
+                f"planarization left no edges (merge radius {report.eps:.3g} swallowed every line)"
+            )
         prov = {"planarized": report}
-        cp = CreasePattern.from_arrays(coords, edges, assign, angles, metadata=metadata,
-                                       provenance=prov, limits=limits)
+        cp = CreasePattern.from_arrays(
+            coords, edges, assign, angles, metadata=metadata, provenance=prov, limits=limits
+        )
         outline = cp.edges_is_boundary
         if outline.any() and (cp.edges_assignment[outline] != "B").any():
             assign = cp.edges_assignment.copy()
@@ -50,8 +58,14 @@ def cp_from_segments(
             assign[outline] = "B"
             fa[outline] = 0.0
             cp = CreasePattern.from_arrays(
-                cp.vertices_coords, cp.edges_vertices, assign, fa, cp.faces_vertices,
-                metadata=metadata, provenance=prov, limits=limits,
+                cp.vertices_coords,
+                cp.edges_vertices,
+                assign,
+                fa,
+                cp.faces_vertices,
+                metadata=metadata,
+                provenance=prov,
+                limits=limits,
             )
     except CreasePatternError as exc:
         if source:

@@ -87,8 +87,7 @@ from .atomic import atomic_write_text
 from .oripa import decode_xml, read_file_bytes, refuse_xml_declarations
 from .soup import cp_from_segments
 
-__all__ = ["CONVENTIONS", "EXPORT_COLORS", "parse_svg_text", "read_svg", "svg_from_cp",
-           "write_svg"]
+__all__ = ["CONVENTIONS", "EXPORT_COLORS", "parse_svg_text", "read_svg", "svg_from_cp", "write_svg"]
 
 CONVENTIONS = ("auto", "origami-simulator", "flat-folder")
 SVG_NS = "http://www.w3.org/2000/svg"
@@ -105,24 +104,55 @@ EXPORT_COLORS = {
 }
 
 _NAMED_COLORS: dict[str, tuple[int, int, int]] = {
-    "black": (0, 0, 0), "white": (255, 255, 255), "red": (255, 0, 0),
-    "darkred": (139, 0, 0), "crimson": (220, 20, 60), "firebrick": (178, 34, 34),
-    "maroon": (128, 0, 0), "tomato": (255, 99, 71), "orangered": (255, 69, 0),
-    "blue": (0, 0, 255), "navy": (0, 0, 128), "darkblue": (0, 0, 139),
-    "mediumblue": (0, 0, 205), "royalblue": (65, 105, 225), "dodgerblue": (30, 144, 255),
-    "steelblue": (70, 130, 180), "cornflowerblue": (100, 149, 237),
-    "deepskyblue": (0, 191, 255), "skyblue": (135, 206, 235),
-    "lightblue": (173, 216, 230), "green": (0, 128, 0), "lime": (0, 255, 0),
-    "limegreen": (50, 205, 50), "darkgreen": (0, 100, 0), "forestgreen": (34, 139, 34),
-    "yellow": (255, 255, 0), "gold": (255, 215, 0), "orange": (255, 165, 0),
-    "magenta": (255, 0, 255), "fuchsia": (255, 0, 255), "orchid": (218, 112, 214),
-    "purple": (128, 0, 128), "violet": (238, 130, 238), "cyan": (0, 255, 255),
-    "aqua": (0, 255, 255), "teal": (0, 128, 128), "pink": (255, 192, 203),
-    "brown": (165, 42, 42), "gray": (128, 128, 128), "grey": (128, 128, 128),
-    "darkgray": (169, 169, 169), "darkgrey": (169, 169, 169),
-    "lightgray": (211, 211, 211), "lightgrey": (211, 211, 211),
-    "silver": (192, 192, 192), "dimgray": (105, 105, 105), "dimgrey": (105, 105, 105),
-    "gainsboro": (220, 220, 220), "slategray": (112, 128, 144),
+    "black": (0, 0, 0),
+    "white": (255, 255, 255),
+    "red": (255, 0, 0),
+    "darkred": (139, 0, 0),
+    "crimson": (220, 20, 60),
+    "firebrick": (178, 34, 34),
+    "maroon": (128, 0, 0),
+    "tomato": (255, 99, 71),
+    "orangered": (255, 69, 0),
+    "blue": (0, 0, 255),
+    "navy": (0, 0, 128),
+    "darkblue": (0, 0, 139),
+    "mediumblue": (0, 0, 205),
+    "royalblue": (65, 105, 225),
+    "dodgerblue": (30, 144, 255),
+    "steelblue": (70, 130, 180),
+    "cornflowerblue": (100, 149, 237),
+    "deepskyblue": (0, 191, 255),
+    "skyblue": (135, 206, 235),
+    "lightblue": (173, 216, 230),
+    "green": (0, 128, 0),
+    "lime": (0, 255, 0),
+    "limegreen": (50, 205, 50),
+    "darkgreen": (0, 100, 0),
+    "forestgreen": (34, 139, 34),
+    "yellow": (255, 255, 0),
+    "gold": (255, 215, 0),
+    "orange": (255, 165, 0),
+    "magenta": (255, 0, 255),
+    "fuchsia": (255, 0, 255),
+    "orchid": (218, 112, 214),
+    "purple": (128, 0, 128),
+    "violet": (238, 130, 238),
+    "cyan": (0, 255, 255),
+    "aqua": (0, 255, 255),
+    "teal": (0, 128, 128),
+    "pink": (255, 192, 203),
+    "brown": (165, 42, 42),
+    "gray": (128, 128, 128),
+    "grey": (128, 128, 128),
+    "darkgray": (169, 169, 169),
+    "darkgrey": (169, 169, 169),
+    "lightgray": (211, 211, 211),
+    "lightgrey": (211, 211, 211),
+    "silver": (192, 192, 192),
+    "dimgray": (105, 105, 105),
+    "dimgrey": (105, 105, 105),
+    "gainsboro": (220, 220, 220),
+    "slategray": (112, 128, 144),
     "slategrey": (112, 128, 144),
 }
 #: A stroked element whose colour cannot be read (unknown name, gradient).
@@ -131,16 +161,38 @@ _UNKNOWN = (-1.0, -1.0, -1.0)
 _NUM = r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?"
 _NUM_RE = re.compile(_NUM)
 _LENGTH_RE = re.compile(rf"\s*({_NUM})\s*([a-zA-Z%]*)\s*\Z")
-_UNITS = {"": 1.0, "px": 1.0, "in": 96.0, "cm": 96.0 / 2.54, "mm": 96.0 / 25.4,
-          "q": 96.0 / 101.6, "pt": 96.0 / 72.0, "pc": 16.0}
+_UNITS = {
+    "": 1.0,
+    "px": 1.0,
+    "in": 96.0,
+    "cm": 96.0 / 2.54,
+    "mm": 96.0 / 25.4,
+    "q": 96.0 / 101.6,
+    "pt": 96.0 / 72.0,
+    "pc": 16.0,
+}
 _PATH_TOKEN = re.compile(rf"\s*(?:([MmLlHhVvZzCcSsQqTtAa])|({_NUM}))\s*,?")
 _TRANSFORM_RE = re.compile(r"\s*,?\s*([A-Za-z]+)\s*\(([^)]*)\)")
 _PATH_ARGS = {"M": 2, "L": 2, "H": 1, "V": 1, "Z": 0}
 _CURVES = set("CSQTA")
 
-_SKIP = {"defs", "clipPath", "mask", "symbol", "metadata", "marker", "pattern",
-         "foreignObject", "title", "desc", "style", "script", "linearGradient",
-         "radialGradient", "filter"}
+_SKIP = {
+    "defs",
+    "clipPath",
+    "mask",
+    "symbol",
+    "metadata",
+    "marker",
+    "pattern",
+    "foreignObject",
+    "title",
+    "desc",
+    "style",
+    "script",
+    "linearGradient",
+    "radialGradient",
+    "filter",
+}
 _CONTAINERS = {"svg", "g", "a", "switch"}
 _SHAPES = {"line", "polyline", "polygon", "rect", "path"}
 _INHERITED = ("stroke", "stroke-opacity", "color", "visibility")
@@ -179,8 +231,11 @@ def _parse_tree(text: str, source: str | None, limits: Limits) -> _Node:
         plain = {k: v for k, v in attrs.items() if " " not in k}
         count[0] += 1
         if count[0] > limits.max_edges:
-            raise SizeLimitError(f"more than {limits.max_edges} XML elements", source=source,
-                                 line=parser.CurrentLineNumber)
+            raise SizeLimitError(
+                f"more than {limits.max_edges} XML elements",
+                source=source,
+                line=parser.CurrentLineNumber,
+            )
         node = _Node(ns, local, plain, parser.CurrentLineNumber, count[0] - 1)
         if stack:
             stack[-1].children.append(node)
@@ -197,12 +252,16 @@ def _parse_tree(text: str, source: str | None, limits: Limits) -> _Node:
 
     def doctype(name: str, sysid: Any, pubid: Any, has_internal_subset: int) -> None:
         if has_internal_subset:
-            raise FormatError("XML DOCTYPE declarations with an internal subset are not "
-                              "allowed", source=source, line=parser.CurrentLineNumber)
+            raise FormatError(
+                "XML DOCTYPE declarations with an internal subset are not allowed",
+                source=source,
+                line=parser.CurrentLineNumber,
+            )
 
     def entity(*args: Any) -> None:
-        raise FormatError("XML entity declarations are not allowed", source=source,
-                          line=parser.CurrentLineNumber)
+        raise FormatError(
+            "XML entity declarations are not allowed", source=source, line=parser.CurrentLineNumber
+        )
 
     parser.StartElementHandler = start
     parser.EndElementHandler = end
@@ -213,14 +272,16 @@ def _parse_tree(text: str, source: str | None, limits: Limits) -> _Node:
     try:
         parser.Parse(text, True)
     except expat.ExpatError as exc:
-        raise FormatError(f"not valid XML ({expat.ErrorString(exc.code)})", source=source,
-                          line=exc.lineno) from None
+        raise FormatError(
+            f"not valid XML ({expat.ErrorString(exc.code)})", source=source, line=exc.lineno
+        ) from None
     if not root:
         raise FormatError("the document has no root element", source=source)
     node = root[0]
     if node.tag != "svg" or node.ns not in ("", SVG_NS):
-        raise FormatError(f"the root element is <{node.tag}>, not <svg>", source=source,
-                          line=node.line)
+        raise FormatError(
+            f"the root element is <{node.tag}>, not <svg>", source=source, line=node.line
+        )
     return node
 
 
@@ -242,8 +303,11 @@ def _length(node: _Node, name: str, default: float = 0.0) -> float:
         raise FormatError(f"{node.describe()}: {name}={raw!r} is not a length", line=node.line)
     unit = m.group(2).lower()
     if unit not in _UNITS:
-        raise FormatError(f"{node.describe()}: {name}={raw!r}: unit {m.group(2)!r} is not "
-                          "supported (use absolute units)", line=node.line)
+        raise FormatError(
+            f"{node.describe()}: {name}={raw!r}: unit {m.group(2)!r} is not "
+            "supported (use absolute units)",
+            line=node.line,
+        )
     return float(m.group(1)) * _UNITS[unit]
 
 
@@ -256,8 +320,9 @@ def _numbers(raw: str, what: str, node: _Node) -> list[float]:
         vals.append(float(m.group(1)))
         pos = m.end()
     if raw[pos:].strip():
-        raise FormatError(f"{node.describe()}: cannot read {what} at {raw[pos:pos + 20]!r}",
-                          line=node.line)
+        raise FormatError(
+            f"{node.describe()}: cannot read {what} at {raw[pos : pos + 20]!r}", line=node.line
+        )
     return vals
 
 
@@ -297,7 +362,9 @@ def _stylesheet(root: _Node) -> list[tuple[int, int, str, str, dict[str, str]]]:
     return rules
 
 
-def _own_style(node: _Node, rules: list[tuple[int, int, str, str, dict[str, str]]]) -> dict[str, str]:
+def _own_style(
+    node: _Node, rules: list[tuple[int, int, str, str, dict[str, str]]]
+) -> dict[str, str]:
     props = {k: node.attrs[k].strip() for k in _STYLED if k in node.attrs}
     if rules:
         classes = set(node.attrs.get("class", "").split())
@@ -305,13 +372,13 @@ def _own_style(node: _Node, rules: list[tuple[int, int, str, str, dict[str, str]
         for _spec, _order, tag, sel, decls in rules:
             if tag not in ("*", node.tag):
                 continue
-            if sel and not ((sel[0] == "." and sel[1:] in classes)
-                            or (sel[0] == "#" and sel[1:] == ident)):
+            if sel and not (
+                (sel[0] == "." and sel[1:] in classes) or (sel[0] == "#" and sel[1:] == ident)
+            ):
                 continue
             props.update({k: v for k, v in decls.items() if k in _STYLED})
     if "style" in node.attrs:
-        props.update({k: v for k, v in _declarations(node.attrs["style"]).items()
-                      if k in _STYLED})
+        props.update({k: v for k, v in _declarations(node.attrs["style"]).items() if k in _STYLED})
     return props
 
 
@@ -332,7 +399,9 @@ def _channel(tok: str) -> float | None:
         return None
 
 
-def parse_color(value: str, current: str | None = None) -> tuple[tuple[float, float, float], float] | None:
+def parse_color(
+    value: str, current: str | None = None
+) -> tuple[tuple[float, float, float], float] | None:
     """``((r, g, b) in 0..255, alpha)`` of a CSS paint, or ``None`` for no paint.
 
     An unreadable colour gives ``((-1, -1, -1), 1)``.
@@ -348,7 +417,7 @@ def parse_color(value: str, current: str | None = None) -> tuple[tuple[float, fl
             return _UNKNOWN, 1.0
         return parse_color(current)
     if v.startswith("url("):
-        rest = v[v.find(")") + 1:].strip()
+        rest = v[v.find(")") + 1 :].strip()
         return parse_color(rest, current) if rest else (_UNKNOWN, 1.0)
     if v.startswith("#"):
         h = v[1:]
@@ -385,8 +454,9 @@ def classify_color(rgb: tuple[float, float, float], convention: str = "auto") ->
         return "U"
     r, g, b = (round(c) for c in rgb)
     if convention == "flat-folder":
-        return {(255, 0, 0): "M", (0, 0, 255): "V", (128, 128, 128): "F",
-                (0, 0, 0): "B"}.get((r, g, b), "U")
+        return {(255, 0, 0): "M", (0, 0, 255): "V", (128, 128, 128): "F", (0, 0, 0): "B"}.get(
+            (r, g, b), "U"
+        )
     rf, gf, bf = (c / 255.0 for c in rgb)
     mx, mn = max(rf, gf, bf), min(rf, gf, bf)
     chroma = mx - mn
@@ -418,15 +488,21 @@ def _compose(m: Affine, n: Affine) -> Affine:
     """``m`` after ``n`` (apply ``n`` first)."""
     a, b, c, d, e, f = m
     a2, b2, c2, d2, e2, f2 = n
-    return (a * a2 + c * b2, b * a2 + d * b2, a * c2 + c * d2, b * c2 + d * d2,
-            a * e2 + c * f2 + e, b * e2 + d * f2 + f)
+    return (
+        a * a2 + c * b2,
+        b * a2 + d * b2,
+        a * c2 + c * d2,
+        b * c2 + d * d2,
+        a * e2 + c * f2 + e,
+        b * e2 + d * f2 + f,
+    )
 
 
 def _parse_transform(raw: str, node: _Node) -> Affine:
     out = _IDENTITY
     pos = 0
     for m in _TRANSFORM_RE.finditer(raw):
-        if raw[pos:m.start()].strip(" \t\r\n,"):
+        if raw[pos : m.start()].strip(" \t\r\n,"):
             break
         pos = m.end()
         name = m.group(1)
@@ -445,15 +521,17 @@ def _parse_transform(raw: str, node: _Node) -> Affine:
             t = (co, si, -si, co, 0.0, 0.0)
             if n == 3:
                 cx, cy = args[1], args[2]
-                t = _compose(_compose((1.0, 0.0, 0.0, 1.0, cx, cy), t),
-                             (1.0, 0.0, 0.0, 1.0, -cx, -cy))
+                t = _compose(
+                    _compose((1.0, 0.0, 0.0, 1.0, cx, cy), t), (1.0, 0.0, 0.0, 1.0, -cx, -cy)
+                )
         elif name == "skewX" and n == 1:
             t = (1.0, 0.0, math.tan(math.radians(args[0])), 1.0, 0.0, 0.0)
         elif name == "skewY" and n == 1:
             t = (1.0, math.tan(math.radians(args[0])), 0.0, 1.0, 0.0, 0.0)
         if t is None:
-            raise FormatError(f"{node.describe()}: bad transform {m.group(0).strip()!r}",
-                              line=node.line)
+            raise FormatError(
+                f"{node.describe()}: bad transform {m.group(0).strip()!r}", line=node.line
+            )
         out = _compose(out, t)
     if raw[pos:].strip(" \t\r\n,"):
         raise FormatError(f"{node.describe()}: cannot read transform {raw!r}", line=node.line)
@@ -495,8 +573,9 @@ def _path_segments(d: str, node: _Node) -> Iterator[tuple[float, float, float, f
     while pos < len(d):
         m = _PATH_TOKEN.match(d, pos)
         if m is None or m.end() == pos:
-            raise FormatError(f"{node.describe()}: cannot read path data at "
-                              f"{d[pos:pos + 20]!r}", line=node.line)
+            raise FormatError(
+                f"{node.describe()}: cannot read path data at {d[pos : pos + 20]!r}", line=node.line
+            )
         tokens.append(m.group(1) if m.group(1) else float(m.group(2)))
         pos = m.end()
     cx = cy = sx = sy = 0.0
@@ -506,33 +585,39 @@ def _path_segments(d: str, node: _Node) -> Iterator[tuple[float, float, float, f
         tok = tokens[i]
         if isinstance(tok, str):
             if not cmd and tok not in "Mm":
-                raise FormatError(f"{node.describe()}: path data must start with a moveto",
-                                  line=node.line)
+                raise FormatError(
+                    f"{node.describe()}: path data must start with a moveto", line=node.line
+                )
             cmd = tok
             i += 1
             up = cmd.upper()
             if up in _CURVES:
-                raise FormatError(f"{node.describe()}: curved path segments ({cmd!r}) are not "
-                                  "supported", line=node.line)
+                raise FormatError(
+                    f"{node.describe()}: curved path segments ({cmd!r}) are not supported",
+                    line=node.line,
+                )
             if up not in _PATH_ARGS:
-                raise FormatError(f"{node.describe()}: unknown path command {cmd!r}",
-                                  line=node.line)
+                raise FormatError(
+                    f"{node.describe()}: unknown path command {cmd!r}", line=node.line
+                )
             if up == "Z":
                 if (cx, cy) != (sx, sy):
                     yield cx, cy, sx, sy
                 cx, cy = sx, sy
                 continue
         elif not cmd:
-            raise FormatError(f"{node.describe()}: path data must start with a moveto",
-                              line=node.line)
+            raise FormatError(
+                f"{node.describe()}: path data must start with a moveto", line=node.line
+            )
         elif cmd.upper() == "Z":
             raise FormatError(f"{node.describe()}: numbers after a closepath", line=node.line)
         up = cmd.upper()
         k = _PATH_ARGS[up]
-        args = tokens[i:i + k]
+        args = tokens[i : i + k]
         if len(args) < k or not all(isinstance(a, float) for a in args):
-            raise FormatError(f"{node.describe()}: path command {cmd!r} needs {k} numbers",
-                              line=node.line)
+            raise FormatError(
+                f"{node.describe()}: path command {cmd!r} needs {k} numbers", line=node.line
+            )
         i += k
         rel = cmd.islower()
         if up == "M":
@@ -557,16 +642,18 @@ def _path_segments(d: str, node: _Node) -> Iterator[tuple[float, float, float, f
 def _points(node: _Node) -> list[tuple[float, float]]:
     vals = _numbers(node.attrs.get("points", ""), "points", node)
     if len(vals) % 2:
-        raise FormatError(f"{node.describe()}: points has an odd number of coordinates",
-                          line=node.line)
+        raise FormatError(
+            f"{node.describe()}: points has an odd number of coordinates", line=node.line
+        )
     return list(zip(vals[0::2], vals[1::2], strict=True))
 
 
 def _shape_segments(node: _Node) -> list[tuple[float, float, float, float]]:
     tag = node.tag
     if tag == "line":
-        return [(_length(node, "x1"), _length(node, "y1"), _length(node, "x2"),
-                 _length(node, "y2"))]
+        return [
+            (_length(node, "x1"), _length(node, "y1"), _length(node, "x2"), _length(node, "y2"))
+        ]
     if tag in ("polyline", "polygon"):
         pts = _points(node)
         segs = [(*p, *q) for p, q in itertools.pairwise(pts)]
@@ -581,10 +668,16 @@ def _shape_segments(node: _Node) -> list[tuple[float, float, float, float]]:
         if w == 0 or h == 0:
             return []
         if _length(node, "rx") > 0 or _length(node, "ry") > 0:
-            raise FormatError(f"{node.describe()}: rounded rect corners are curves and are "
-                              "not supported", line=node.line)
-        return [(x, y, x + w, y), (x + w, y, x + w, y + h), (x + w, y + h, x, y + h),
-                (x, y + h, x, y)]
+            raise FormatError(
+                f"{node.describe()}: rounded rect corners are curves and are not supported",
+                line=node.line,
+            )
+        return [
+            (x, y, x + w, y),
+            (x + w, y, x + w, y + h),
+            (x + w, y + h, x, y + h),
+            (x, y + h, x, y),
+        ]
     return list(_path_segments(node.attrs.get("d", ""), node))
 
 
@@ -602,8 +695,9 @@ def parse_svg_text(
     ``eps`` overrides planarization's merge radius (default: shortest line / 300).
     """
     if convention not in CONVENTIONS:
-        raise ValueError(f"unknown convention {convention!r}; expected one of "
-                         f"{', '.join(CONVENTIONS)}")
+        raise ValueError(
+            f"unknown convention {convention!r}; expected one of {', '.join(CONVENTIONS)}"
+        )
     size = len(text)
     if size > limits.max_bytes:
         raise SizeLimitError(f"{size} bytes exceed the limit of {limits.max_bytes}", source=source)
@@ -623,13 +717,17 @@ def parse_svg_text(
         raise FormatError("coordinates overflow to infinity", source=source)
     ys = arr[:, :, 1]
     arr[:, :, 1] = (ys.min() + ys.max()) - ys
-    meta: dict[str, Any] = {"file_spec": 1.2, "frame_classes": ["creasePattern"],
-                            "l2f:source_format": "svg"}
+    meta: dict[str, Any] = {
+        "file_spec": 1.2,
+        "frame_classes": ["creasePattern"],
+        "l2f:source_format": "svg",
+    }
     title = next((c for c in root.children if c.tag == "title" and c.ns in ("", SVG_NS)), None)
     if title is not None and "".join(title.text).strip():
         meta["frame_title"] = " ".join("".join(title.text).split())
-    return cp_from_segments(arr, assign, angles, metadata=meta, source=source, limits=limits,
-                            eps=eps)
+    return cp_from_segments(
+        arr, assign, angles, metadata=meta, source=source, limits=limits, eps=eps
+    )
 
 
 def _collect(
@@ -671,8 +769,9 @@ def _collect(
         key = (props["stroke"], props["color"])
         if key not in paints:
             paint = parse_color(props["stroke"], props["color"])
-            paints[key] = None if paint is None else (classify_color(paint[0], convention),
-                                                      paint[1])
+            paints[key] = (
+                None if paint is None else (classify_color(paint[0], convention), paint[1])
+            )
         cached = paints[key]
         if cached is None:
             continue
@@ -685,8 +784,9 @@ def _collect(
         for x0, y0, x1, y1 in _shape_segments(node):
             if len(segs) >= limits.max_edges:
                 raise SizeLimitError(f"more than {limits.max_edges} segments", line=node.line)
-            segs.append((a * x0 + c * y0 + e, b * x0 + d * y0 + f,
-                         a * x1 + c * y1 + e, b * x1 + d * y1 + f))
+            segs.append(
+                (a * x0 + c * y0 + e, b * x0 + d * y0 + f, a * x1 + c * y1 + e, b * x1 + d * y1 + f)
+            )
             assign.append(kind)
             angles.append(angle)
     return segs, assign, angles
@@ -697,8 +797,9 @@ def read_svg(
 ) -> CreasePattern:
     """Load an SVG crease pattern."""
     p = os.fspath(path)
-    return parse_svg_text(read_file_bytes(p, limits), source=p, limits=limits,
-                          convention=convention)
+    return parse_svg_text(
+        read_file_bytes(p, limits), source=p, limits=limits, convention=convention
+    )
 
 
 # ---------------------------------------------------------------------- export
@@ -708,11 +809,14 @@ def _fmt(v: float) -> str:
 
 
 def _escape(text: str) -> str:
-    return (text.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")
-            .replace('"', "&quot;"))
+    return (
+        text.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;").replace('"', "&quot;")
+    )
 
 
-def svg_from_cp(cp: CreasePattern, *, size: float = 400.0, stroke_width: float | None = None) -> str:
+def svg_from_cp(
+    cp: CreasePattern, *, size: float = 400.0, stroke_width: float | None = None
+) -> str:
     """The crease pattern as an SVG document (see the module docstring)."""
     if not (math.isfinite(size) and size > 0):
         raise ValueError(f"size must be a positive number, not {size!r}")
