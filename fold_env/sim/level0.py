@@ -1,0 +1,351 @@
+"""`Level0Sim`: the exact, deterministic, side-effect-free step function.
+
+``Level0Sim().step(cp, state, action) -> StepResult(next_state, valid, reason, mask, info)``
+(paper §3.4: ṡ, v, r, m). An invalid action returns the *same* state, ``valid=False``, a
+stable :class:`~fold_env.sim.reasons.Reason` and an attribution in ``info``.
+
+CP-grounded ops (token actions on a fixed CP) and the line mode (folds along arbitrary
+lines from a blank square, used to author programs) share one mechanism,
+:func:`fold_env.sim.linefold.fold_along_line`.
+
+How a token action picks its fold (see ``docs/ops.md``):
+
+* the fold line L runs through the folded image of the seed edge ``u -> v``;
+* ``side=left`` moves the paper left of the directed image (in the model frame), ``right``
+  the paper on its right;
+* ``scope=all`` moves every layer on that side; ``flap`` the flap holding the seed edge's
+  face on that side (when both faces are there, the one nearer the viewer);
+* valley swings towards the viewer, mountain away; ``angle`` must be 180 for flat states.
+
+Implemented now: valley, mountain, precrease, unfold, turn_over, rotate, stop. The
+compound ops and partial angles answer ``unsupported`` (a no-op) until they land.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..cp.pattern import CreasePattern
+from .actions import ActionParseError, FoldAction, Op, Scope, Side
+from .linefold import LineFoldOutcome, flap_region, fold_along_line, line_through
+from .reasons import Attribution, Reason
+from .state import FoldState, view_matrix
+
+__all__ = ["Level0Sim", "StepResult"]
+
+
+@dataclass(frozen=True)
+class StepResult:
+    next_state: FoldState
+    valid: bool
+    reason: Reason
+    mask: np.ndarray
+    info: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def done(self) -> bool:
+        return bool(self.info.get("stop", False))
+
+
+class Level0Sim:
+    """The Level-0 simulator. Stateless: all state lives in :class:`FoldState`."""
+
+    def __init__(self, *, verify: bool = True) -> None:
+        self.verify = verify
+
+    # ------------------------------------------------------------------ CP-grounded
+    def step(self, cp: CreasePattern, state: FoldState, action: Any) -> StepResult:
+        t0 = time.perf_counter()
+        if state.cp is not cp and state.cp.n_edges != cp.n_edges:
+            raise ValueError("the state belongs to another crease pattern")
+        try:
+            act = _as_action(action, cp.n_edges)
+        except ActionParseError as exc:
+            return self._invalid(state, Reason.BAD_TOKEN, Attribution(message=str(exc)), t0)
+        op = act.op
+        if op is Op.STOP:
+            return self._valid(state, state.evolve(t=state.t + 1), None, t0, stop=True)
+        if op is Op.TURN_OVER:
+            return self._valid(
+                state, state.evolve(flipped=not state.flipped, t=state.t + 1), None, t0
+            )
+        if op is Op.ROTATE:
+            k = round(act.angle / 45.0)
+            psi = (state.psi + (-k if state.flipped else k)) % 8
+            return self._valid(state, state.evolve(psi=psi, t=state.t + 1), None, t0)
+        if op in (Op.VALLEY, Op.MOUNTAIN, Op.PRECREASE, Op.UNFOLD):
+            return self._line_op(cp, state, act, t0)
+        return self._invalid(
+            state,
+            Reason.UNSUPPORTED,
+            Attribution(message=f"{op} is not implemented in this version of Level-0"),
+            t0,
+        )
+
+    def _line_op(
+        self, cp: CreasePattern, state: FoldState, act: FoldAction, t0: float
+    ) -> StepResult:
+        e = int(act.edge)  # type: ignore[arg-type]
+        if cp.edges_is_boundary[e] or cp.edges_assignment[e] == "B":
+            return self._invalid(
+                state,
+                Reason.EDGE_NOT_CREASE,
+                Attribution(edges=(e,), message="the seed edge is the paper's outline"),
+                t0,
+            )
+        if act.angle is not None and act.angle != 180.0:
+            return self._invalid(
+                state,
+                Reason.UNSUPPORTED,
+                Attribution(
+                    edges=(e,), message="partial fold angles (3-D states) are not implemented yet"
+                ),
+                t0,
+            )
+        u, v = cp.edges_vertices[e]
+        vf = state.vertices_folded
+        n, d = line_through(vf[u], vf[v])
+        moving_side = 1 if act.side is Side.LEFT else -1
+        seed = _seed_face(state, e, n, d, moving_side)
+        viewer = -1 if state.flipped else 1
+        scope = "flap" if act.scope is Scope.FLAP else "all"
+        if act.op is Op.UNFOLD:
+            if abs(state.alpha[e]) < 180.0 - 1e-9:
+                return self._invalid(
+                    state,
+                    Reason.PRECONDITION,
+                    Attribution(edges=(e,), message="the seed edge is not folded"),
+                    t0,
+                )
+            a_, b_ = (int(f) for f in cp.edges_faces[e])
+            mov = seed if seed is not None else b_
+            fixed = b_ if mov == a_ else a_
+            towards = 1 if state.order_of(mov, fixed) > 0 else -1
+        else:
+            towards = viewer if act.op in (Op.VALLEY, Op.PRECREASE) else -viewer
+            if act.op is Op.PRECREASE and state.alpha[e] != 0.0:
+                return self._invalid(
+                    state,
+                    Reason.PRECONDITION,
+                    Attribution(edges=(e,), message="precrease needs a flat seed edge"),
+                    t0,
+                )
+        out = fold_along_line(
+            state,
+            n,
+            d,
+            moving_side=moving_side,
+            towards=towards,
+            scope=scope,
+            seed_face=seed,
+            verify=self.verify,
+        )
+        if not out.valid:
+            return self._invalid(state, out.reason, out.attribution, t0)
+        assert out.state is not None and out.hinges is not None
+        if act.op is Op.UNFOLD and (np.abs(out.state.alpha[out.hinges]) > 0).any():
+            folds = out.hinges[np.abs(out.state.alpha[out.hinges]) > 0]
+            return self._invalid(
+                state,
+                Reason.PRECONDITION,
+                Attribution(
+                    edges=tuple(int(x) for x in folds),
+                    message="unfolding this side would fold other creases",
+                ),
+                t0,
+            )
+        if act.op is Op.PRECREASE:
+            rho = state.rho.copy()
+            rho[out.hinges] = 1.0
+            nxt = state.evolve(rho=rho, t=state.t + 1)
+        else:
+            nxt = out.state.evolve(t=state.t + 1)
+        return self._valid(state, nxt, out, t0)
+
+    # ------------------------------------------------------------------ results
+    def _valid(
+        self,
+        state: FoldState,
+        nxt: FoldState,
+        out: LineFoldOutcome | None,
+        t0: float,
+        *,
+        stop: bool = False,
+    ) -> StepResult:
+        if nxt.cp is state.cp:
+            mask = (nxt.alpha != state.alpha) | (nxt.rho != state.rho)
+        else:
+            mask = np.ones(nxt.cp.n_edges, dtype=bool)
+        info = {
+            "attribution": Attribution().to_dict(),
+            "moving_faces": []
+            if out is None or out.moving is None
+            else np.flatnonzero(out.moving).tolist(),
+            "time_ms": (time.perf_counter() - t0) * 1e3,
+            "stop": stop,
+        }
+        return StepResult(nxt, True, Reason.OK, mask, info)
+
+    def reject(self, state: FoldState, reason: Reason, attribution: Attribution) -> StepResult:
+        """An invalid result for ``state`` (for callers that find the problem themselves)."""
+        return self._invalid(state, reason, attribution, time.perf_counter())
+
+    def _invalid(
+        self, state: FoldState, reason: Reason, attribution: Attribution, t0: float
+    ) -> StepResult:
+        info = {
+            "attribution": attribution.to_dict(),
+            "moving_faces": [],
+            "time_ms": (time.perf_counter() - t0) * 1e3,
+            "stop": False,
+        }
+        return StepResult(state, False, reason, np.zeros(state.cp.n_edges, dtype=bool), info)
+
+    # ------------------------------------------------------------------ line mode
+    def fold_line(
+        self,
+        state: FoldState,
+        line: Any,
+        *,
+        op: str = "valley",
+        scope: str = "all",
+        flap_point: Any = None,
+        flap_paper_point: Any = None,
+    ) -> StepResult:
+        """A Line-Folder style fold: ``line = [[ux, uy], d]`` in the *view* frame; the
+        paper with u·x > d moves. Faces the line crosses are split first (new creases),
+        so the returned state may live on a larger crease pattern. ``op``: valley,
+        mountain or precrease; ``scope="flap"`` with ``flap_point`` (view coordinates)
+        moves the flap under that point (the layer nearest the viewer), or with
+        ``flap_paper_point`` (paper coordinates) the flap holding that point of the paper."""
+        from .split import split_along_line
+
+        t0 = time.perf_counter()
+        try:
+            (ux, uy), d = line
+            u = np.array([float(ux), float(uy)])
+            d = float(d)
+        except (TypeError, ValueError):
+            return self._invalid(
+                state, Reason.BAD_TOKEN, Attribution(message="line must be [[ux, uy], d]"), t0
+            )
+        norm = np.hypot(*u)
+        if not np.isfinite(norm) or norm == 0 or not np.isfinite(d):
+            return self._invalid(
+                state,
+                Reason.BAD_TOKEN,
+                Attribution(message="line normal must be finite and non-zero"),
+                t0,
+            )
+        if op not in ("valley", "mountain", "precrease"):
+            return self._invalid(
+                state, Reason.BAD_TOKEN, Attribution(message=f"unknown line-mode op {op!r}"), t0
+            )
+        u, d = u / norm, d / norm
+        view = view_matrix(state.psi, state.flipped)
+        n_m = view.T @ u  # u · (V x) = (Vᵀ u) · x
+        viewer = -1 if state.flipped else 1
+        towards = viewer if op in ("valley", "precrease") else -viewer
+        flap = None
+        if scope == "flap":
+            if flap_paper_point is not None:
+                seed = _paper_face_at(state.cp, np.asarray(flap_paper_point, dtype=float))
+            elif flap_point is not None:
+                seed = _face_at(state, view.T @ np.asarray(flap_point, dtype=float), viewer)
+            else:
+                return self._invalid(
+                    state, Reason.BAD_TOKEN, Attribution(message="a flap fold needs flap_point or flap_paper_point"), t0
+                )
+            if seed is None:
+                return self._invalid(state, Reason.PRECONDITION, Attribution(message="no paper under flap_point"), t0)
+            flap = flap_region(state, n_m, d, seed, moving_side=1, towards=towards)
+        elif scope != "all":
+            return self._invalid(state, Reason.BAD_TOKEN, Attribution(message=f"unknown scope {scope!r}"), t0)
+        try:
+            split_state, _parent_edge, parent_face = split_along_line(state, n_m, d, faces=flap)
+        except ValueError as exc:
+            return self._invalid(state, Reason.PRECONDITION, Attribution(message=str(exc)), t0)
+        out = fold_along_line(
+            split_state,
+            n_m,
+            d,
+            moving_side=1,
+            towards=towards,
+            scope=scope,
+            flap_mask=None if flap is None else flap[parent_face],
+            verify=self.verify,
+        )
+        if not out.valid:
+            return self._invalid(state, out.reason, out.attribution, t0)
+        assert out.state is not None and out.hinges is not None
+        if op == "precrease":
+            rho = split_state.rho.copy()
+            rho[out.hinges] = 1.0
+            nxt = split_state.evolve(rho=rho, t=state.t + 1)
+        else:
+            nxt = out.state.evolve(t=state.t + 1)
+        return self._valid(state, nxt, out, t0)
+
+
+def _as_action(action: Any, n_edges: int) -> FoldAction:
+    if isinstance(action, FoldAction):
+        if action.edge is not None and not 0 <= action.edge < n_edges:
+            raise ActionParseError(f"edge {action.edge} is out of range", slot="edge")
+        return action
+    if isinstance(action, dict):
+        return FoldAction.from_dict(action, n_edges=n_edges)
+    if isinstance(action, str):
+        text = action.strip()
+        if text.startswith("{"):
+            return FoldAction.from_json(text, n_edges=n_edges)
+        return FoldAction.from_text(text, n_edges=n_edges)
+    return FoldAction.from_vector(action, n_edges=n_edges)
+
+
+def _seed_face(state: FoldState, e: int, n: np.ndarray, d: float, moving_side: int) -> int | None:
+    """The seed edge's face on the moving side (nearest the viewer if both are)."""
+    from .linefold import side_of_faces
+
+    side, _ = side_of_faces(state, n, d)
+    faces = [int(f) for f in state.cp.edges_faces[e] if f >= 0 and side[f] == moving_side]
+    if not faces:
+        return None
+    if len(faces) == 2:
+        viewer = -1 if state.flipped else 1
+        a, b = faces
+        return a if state.order_of(a, b) * viewer > 0 else b
+    return faces[0]
+
+
+def _paper_face_at(cp: CreasePattern, point: np.ndarray) -> int | None:
+    """The CP face containing a paper point (None if it is off the paper)."""
+    from shapely import contains_xy
+    from shapely.geometry import Polygon
+
+    for f, cyc in enumerate(cp.faces_vertices):
+        if contains_xy(Polygon(cp.vertices_coords[list(cyc)]), *point):
+            return f
+    return None
+
+
+def _face_at(state: FoldState, point: np.ndarray, viewer: int) -> int | None:
+    """The face under a model-frame point that is nearest the viewer."""
+    from shapely import contains_xy
+    from shapely.geometry import Polygon
+
+    cp = state.cp
+    vf = state.vertices_folded
+    hits = [
+        f for f, cyc in enumerate(cp.faces_vertices) if contains_xy(Polygon(vf[list(cyc)]), *point)
+    ]
+    if not hits:
+        return None
+    best = hits[0]
+    for f in hits[1:]:
+        if state.order_of(f, best) * viewer > 0:
+            best = f
+    return best

@@ -1,0 +1,267 @@
+"""`FoldState`: the folding state s_t = (α, ρ, z, ψ, b, t) plus what exact verification needs.
+
+* α — signed fold angle per CP edge in degrees (FOLD's ``edges_foldAngle``: valley > 0).
+* ρ — crease memory in [0, 1]: the largest |α|/180 the edge has reached (precreasing sets 1).
+* z — current crease type, derived: V (α > 0), M (α < 0), B on the outline, F for a flat
+  edge that has been creased (ρ > 0), U for one that has not.
+* ψ — view rotation in eighth turns; b — turned over (seen from the back); t — step count.
+* Per-face isometries in the *model frame* (the sheet starts at the identity; the part
+  that moves in a fold moves) and the layer order of overlapping faces: ``pairs[k] = (i, j)``
+  with ``i < j`` and ``above[k] = +1`` when face i lies above face j along the model
+  frame's +z (the side the unfolded sheet's front faces).
+
+The view frame is ``view(x) = F_b(R_ψ x)``: rotate by ψ·45°, then mirror x → −x if b. Lines
+of line-mode folds are given in the view frame, and "valley" folds towards the viewer.
+
+A state is an immutable value: copy-free sharing, ``==`` / ``hash`` on a canonical key
+(rounded numbers), FOLD export as a folded frame with ``faceOrders`` and import back.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass
+from functools import cached_property
+from typing import Any
+
+import numpy as np
+
+from ..cp.pattern import CreasePattern
+
+__all__ = ["FoldState", "view_matrix"]
+
+#: Decimals kept by the canonical key (positions are in units of the CP's scale).
+KEY_DECIMALS = 9
+
+
+def view_matrix(psi: int, flipped: bool) -> np.ndarray:
+    """2x2 matrix of the view transform F_b R_ψ."""
+    a = np.pi / 4 * psi
+    c, s = np.cos(a), np.sin(a)
+    rot = np.array([[c, -s], [s, c]])
+    rot[np.abs(rot) < 1e-15] = 0.0
+    if flipped:
+        rot = np.array([[-1.0, 0.0], [0.0, 1.0]]) @ rot
+    return rot
+
+
+def _ro(a: np.ndarray) -> np.ndarray:
+    a = np.ascontiguousarray(a)
+    a.setflags(write=False)
+    return a
+
+
+@dataclass(frozen=True, eq=False)
+class FoldState:
+    """A flat folding state of a crease pattern (see the module docstring)."""
+
+    cp: CreasePattern
+    alpha: np.ndarray
+    rho: np.ndarray
+    faces_matrix: np.ndarray
+    faces_translation: np.ndarray
+    pairs: np.ndarray
+    above: np.ndarray
+    psi: int = 0
+    flipped: bool = False
+    t: int = 0
+
+    # ------------------------------------------------------------------ building
+    @classmethod
+    def initial(cls, cp: CreasePattern, *, rho: np.ndarray | None = None) -> FoldState:
+        """The unfolded sheet: α = 0, identity transforms, no overlaps."""
+        n_e, n_f = cp.n_edges, cp.n_faces
+        return cls(
+            cp=cp,
+            alpha=_ro(np.zeros(n_e)),
+            rho=_ro(np.zeros(n_e) if rho is None else np.asarray(rho, dtype=float).copy()),
+            faces_matrix=_ro(np.broadcast_to(np.eye(2), (n_f, 2, 2)).copy()),
+            faces_translation=_ro(np.zeros((n_f, 2))),
+            pairs=_ro(np.zeros((0, 2), dtype=np.int64)),
+            above=_ro(np.zeros(0, dtype=np.int8)),
+        )
+
+    def evolve(self, **changes: Any) -> FoldState:
+        """A new state with some fields replaced (arrays are frozen on the way in)."""
+        data = {
+            "cp": self.cp,
+            "alpha": self.alpha,
+            "rho": self.rho,
+            "faces_matrix": self.faces_matrix,
+            "faces_translation": self.faces_translation,
+            "pairs": self.pairs,
+            "above": self.above,
+            "psi": self.psi,
+            "flipped": self.flipped,
+            "t": self.t,
+        }
+        for key, value in changes.items():
+            data[key] = _ro(np.asarray(value)) if isinstance(value, np.ndarray) else value
+        return FoldState(**data)
+
+    # ------------------------------------------------------------------ derived
+    @property
+    def is_flat(self) -> bool:
+        return True
+
+    @cached_property
+    def faces_orientation(self) -> np.ndarray:
+        """+1 where a face shows its front towards model +z, −1 where flipped."""
+        return _ro(np.sign(np.linalg.det(self.faces_matrix)).astype(np.int8))
+
+    @cached_property
+    def vertices_folded(self) -> np.ndarray:
+        """Folded vertex positions in the model frame (through each vertex's first face)."""
+        cp = self.cp
+        out = np.zeros((cp.n_vertices, 2))
+        seen = np.zeros(cp.n_vertices, dtype=bool)
+        for f, cyc in enumerate(cp.faces_vertices):
+            idx = np.asarray(cyc)
+            new = idx[~seen[idx]]
+            if len(new):
+                out[new] = (
+                    cp.vertices_coords[new] @ self.faces_matrix[f].T + self.faces_translation[f]
+                )
+                seen[new] = True
+        return _ro(out)
+
+    @property
+    def view(self) -> np.ndarray:
+        return view_matrix(self.psi, self.flipped)
+
+    @cached_property
+    def vertices_view(self) -> np.ndarray:
+        """Folded vertex positions as the viewer sees them."""
+        return _ro(self.vertices_folded @ self.view.T)
+
+    @cached_property
+    def z(self) -> np.ndarray:
+        """Current crease type per edge (see the module docstring)."""
+        z = np.where(self.alpha > 0, "V", np.where(self.alpha < 0, "M", "U")).astype("<U1")
+        flat = self.alpha == 0
+        z[flat & (self.rho > 0)] = "F"
+        z[flat & (self.cp.edges_assignment == "B")] = "B"
+        return _ro(z)
+
+    def order_of(self, i: int, j: int) -> int:
+        """+1 if face i is above face j (model +z), −1 below, 0 if they do not overlap."""
+        if i == j:
+            return 0
+        a, b, sign = (i, j, 1) if i < j else (j, i, -1)
+        hit = np.flatnonzero((self.pairs[:, 0] == a) & (self.pairs[:, 1] == b))
+        return int(self.above[hit[0]]) * sign if len(hit) else 0
+
+    def face_orders(self) -> list[list[int]]:
+        """FOLD ``faceOrders``: ``[f, g, s]``, s = +1 when f is on the side g's normal points to."""
+        o = self.faces_orientation
+        return [
+            [int(i), int(j), int(a) * int(o[j])]
+            for (i, j), a in zip(self.pairs.tolist(), self.above.tolist(), strict=True)
+        ]
+
+    # ------------------------------------------------------------------ identity
+    @cached_property
+    def key(self) -> bytes:
+        """Canonical byte key: the CP's arrays, and the state rounded to KEY_DECIMALS."""
+        h = hashlib.sha256()
+        cp = self.cp
+        for arr in (cp.vertices_coords, cp.edges_vertices):
+            h.update(np.ascontiguousarray(arr).tobytes())
+        scale = cp.scale
+        parts = [
+            np.round(self.alpha, 6),
+            np.round(self.rho, 6),
+            np.round(self.faces_matrix, KEY_DECIMALS),
+            np.round(self.faces_translation / scale, KEY_DECIMALS),
+        ]
+        for arr in parts:
+            h.update((arr + 0.0).tobytes())  # + 0.0 folds -0.0 into 0.0
+        order = np.lexsort((self.pairs[:, 1], self.pairs[:, 0])) if len(self.pairs) else []
+        h.update(np.asarray(self.pairs)[order].tobytes())
+        h.update(np.asarray(self.above)[order].tobytes())
+        h.update(np.array([self.psi % 8, int(self.flipped), self.t], dtype=np.int64).tobytes())
+        return h.digest()
+
+    def __hash__(self) -> int:
+        return hash(self.key)
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, FoldState) and self.key == other.key
+
+    # ------------------------------------------------------------------ FOLD
+    def to_fold_frame(self, action: dict[str, Any] | None = None) -> dict[str, Any]:
+        """This state as a FOLD ``foldedForm`` frame (view-frame coordinates)."""
+        frame: dict[str, Any] = {
+            "frame_classes": ["foldedForm"],
+            "frame_attributes": ["2D"],
+            "vertices_coords": self.vertices_view.tolist(),
+            "edges_assignment": self.z.tolist(),
+            "edges_foldAngle": [_num(a) for a in self.alpha.tolist()],
+            "faceOrders": self.face_orders(),
+            "l2f:psi": int(self.psi),
+            "l2f:flipped": bool(self.flipped),
+            "l2f:t": int(self.t),
+            "l2f:rho": [_num(r) for r in self.rho.tolist()],
+        }
+        if action is not None:
+            frame["l2f:action"] = action
+        return frame
+
+    @classmethod
+    def from_fold_frame(cls, cp: CreasePattern, frame: dict[str, Any]) -> FoldState:
+        """Rebuild a state from :meth:`to_fold_frame` output on the same CP."""
+        psi = int(frame.get("l2f:psi", 0))
+        flipped = bool(frame.get("l2f:flipped", False))
+        view = view_matrix(psi, flipped)
+        folded = (
+            np.asarray(frame["vertices_coords"], dtype=float)[:, :2] @ view
+        )  # inverse: orthogonal
+        mats = np.zeros((cp.n_faces, 2, 2))
+        trans = np.zeros((cp.n_faces, 2))
+        for f, cyc in enumerate(cp.faces_vertices):
+            mats[f], trans[f] = _fit_isometry(cp.vertices_coords[list(cyc)], folded[list(cyc)])
+        orient = np.sign(np.linalg.det(mats))
+        pairs, above = [], []
+        for f, g, s in frame.get("faceOrders", []):
+            a = int(s) * int(orient[g])
+            if f < g:
+                pairs.append((f, g))
+                above.append(a)
+            else:
+                pairs.append((g, f))
+                above.append(-a)
+        pa = np.asarray(pairs, dtype=np.int64).reshape(-1, 2)
+        ab = np.asarray(above, dtype=np.int8)
+        if len(pa):
+            pa, first = np.unique(pa, axis=0, return_index=True)
+            ab = ab[first]
+        rho = frame.get("l2f:rho")
+        return cls(
+            cp=cp,
+            alpha=_ro(np.asarray(frame["edges_foldAngle"], dtype=float)),
+            rho=_ro(np.zeros(cp.n_edges) if rho is None else np.asarray(rho, dtype=float)),
+            faces_matrix=_ro(mats),
+            faces_translation=_ro(trans),
+            pairs=_ro(pa),
+            above=_ro(ab),
+            psi=psi,
+            flipped=flipped,
+            t=int(frame.get("l2f:t", 0)),
+        )
+
+
+def _fit_isometry(src: np.ndarray, dst: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The isometry (A, t) with A src + t = dst (exact data: least squares over the points)."""
+    cs, cd = src.mean(axis=0), dst.mean(axis=0)
+    h = (src - cs).T @ (dst - cd)
+    u, _, vt = np.linalg.svd(h)
+    a = vt.T @ u.T
+    # The determinant is free: a flipped face is a reflection. Pick whichever fits.
+    refl = vt.T @ np.diag([1.0, -1.0]) @ u.T
+    if np.abs((src - cs) @ refl.T - (dst - cd)).max() < np.abs((src - cs) @ a.T - (dst - cd)).max():
+        a = refl
+    return a, cd - a @ cs
+
+
+def _num(x: float) -> float | int:
+    return int(x) if float(x).is_integer() else x
