@@ -11,10 +11,10 @@ lines from a blank square, used to author programs) share one mechanism,
 How a token action picks its fold (see ``docs/ops.md``):
 
 * the fold line L runs through the folded image of the seed edge ``u -> v``;
-* ``side=left`` moves the paper left of the directed image (in the model frame), ``right``
-  the paper on its right;
-* ``scope=all`` moves every layer on that side; ``flap`` the flap holding the seed edge's
-  face on that side (when both faces are there, the one nearer the viewer);
+* ``side=left`` moves the paper that lies left of ``u -> v`` in the CP (the seed edge's
+  left face), ``right`` the paper on its right — wherever that paper lies now;
+* ``scope=all`` moves every layer on the seed face's side of L; ``flap`` the seed face's
+  flap (``unfold`` always moves the flap);
 * valley swings towards the viewer, mountain away; ``angle`` must be 180 for flat states.
 
 Implemented now: valley, mountain, precrease, unfold, turn_over, rotate, stop. The
@@ -31,7 +31,7 @@ import numpy as np
 
 from ..cp.pattern import CreasePattern
 from .actions import ActionParseError, FoldAction, Op, Scope, Side
-from .linefold import LineFoldOutcome, flap_region, fold_along_line, line_through
+from .linefold import LineFoldOutcome, flap_region, fold_along_line, line_through, side_of_faces
 from .reasons import Attribution, Reason
 from .state import FoldState, view_matrix
 
@@ -109,8 +109,11 @@ class Level0Sim:
         u, v = cp.edges_vertices[e]
         vf = state.vertices_folded
         n, d = line_through(vf[u], vf[v])
-        moving_side = 1 if act.side is Side.LEFT else -1
-        seed = _seed_face(state, e, n, d, moving_side)
+        # The side is the CP's: the paper left (or right) of u -> v moves; it lies on
+        # whichever side of L its face is now.
+        seed = int(cp.edges_faces[e, 0 if act.side is Side.LEFT else 1])
+        side_now, _ = side_of_faces(state, n, d)
+        moving_side = int(side_now[seed])
         viewer = -1 if state.flipped else 1
         scope = "flap" if act.scope is Scope.FLAP else "all"
         if act.op is Op.UNFOLD:
@@ -121,10 +124,11 @@ class Level0Sim:
                     Attribution(edges=(e,), message="the seed edge is not folded"),
                     t0,
                 )
-            a_, b_ = (int(f) for f in cp.edges_faces[e])
-            mov = seed if seed is not None else b_
-            fixed = b_ if mov == a_ else a_
-            towards = 1 if state.order_of(mov, fixed) > 0 else -1
+            # Both faces of a folded edge lie on one side: unfolding moves the seed's flap
+            # back the way it came.
+            other = int(cp.edges_faces[e, 1 if act.side is Side.LEFT else 0])
+            towards = 1 if state.order_of(seed, other) > 0 else -1
+            scope = "flap"
         else:
             towards = viewer if act.op in (Op.VALLEY, Op.PRECREASE) else -viewer
             if act.op is Op.PRECREASE and state.alpha[e] != 0.0:
@@ -304,21 +308,6 @@ def _as_action(action: Any, n_edges: int) -> FoldAction:
             return FoldAction.from_json(text, n_edges=n_edges)
         return FoldAction.from_text(text, n_edges=n_edges)
     return FoldAction.from_vector(action, n_edges=n_edges)
-
-
-def _seed_face(state: FoldState, e: int, n: np.ndarray, d: float, moving_side: int) -> int | None:
-    """The seed edge's face on the moving side (nearest the viewer if both are)."""
-    from .linefold import side_of_faces
-
-    side, _ = side_of_faces(state, n, d)
-    faces = [int(f) for f in state.cp.edges_faces[e] if f >= 0 and side[f] == moving_side]
-    if not faces:
-        return None
-    if len(faces) == 2:
-        viewer = -1 if state.flipped else 1
-        a, b = faces
-        return a if state.order_of(a, b) * viewer > 0 else b
-    return faces[0]
 
 
 def _paper_face_at(cp: CreasePattern, point: np.ndarray) -> int | None:

@@ -176,6 +176,16 @@ def fold_along_line(
             ),
         )
     hinges = np.flatnonzero(cut)
+    if len(hinges) == 0:
+        return LineFoldOutcome(
+            False,
+            Reason.PRECONDITION,
+            moving=moving,
+            attribution=Attribution(
+                faces=tuple(int(f) for f in np.flatnonzero(moving)),
+                message="nothing holds the moving part: it is the whole model (use turn_over)",
+            ),
+        )
 
     # Motion: reflect M across L.
     r, t = _reflect(n, d)

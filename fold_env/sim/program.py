@@ -99,6 +99,8 @@ def step_line(state: FoldState, step: LineStep) -> list[object]:
     if step.through is None or step.moving is None:
         raise ValueError(f"{step.op} needs 'through' and 'moving' points")
     p, q = (folded_image(state, x) for x in step.through)
+    if np.hypot(*(q - p)) <= 1e-9 * state.cp.scale:
+        raise ValueError(f"the points {step.through} land on the same spot: they define no line")
     m = folded_image(state, step.moving)
     n, d = line_through(p, q)
     side = float(n @ m - d)

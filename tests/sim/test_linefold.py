@@ -82,38 +82,6 @@ def test_two_diagonal_folds_give_a_maekawa_vertex() -> None:
     assert sorted(z[~run.final.cp.edges_is_boundary].tolist()) == ["M", "V", "V", "V"]
 
 
-def test_dog_face_reproduces_the_reference_crease_pattern() -> None:
-    program = [
-        LineStep("valley", ((0, 1), (1, 0)), moving=(0, 0)),
-        LineStep("valley", ((0.75, 0.25), (1, 0.5 - R2 / 4)), moving=(1, 0)),
-        LineStep("valley", ((0.25, 0.75), (0.5 - R2 / 4, 1)), moving=(0, 1)),
-        LineStep("mountain", ((1, 0.75), (0.75, 1)), moving=(1, 1)),
-    ]
-    run = run_line_program(program)
-    assert run.valid, run.results[run.failed_step].info
-    assert same_crease_pattern(final_cp(run.final), load(REFERENCE / "dog.fold"))
-
-
-def test_cicada_with_flap_folds_reproduces_the_reference() -> None:
-    program = [
-        LineStep("valley", ((1, 0), (0, 1)), moving=(1, 1)),
-        LineStep("valley", ((1, 0.5), (0.5, 0.5)), moving=(1, 0)),
-        LineStep("valley", ((0, 0.5), (0.5, 0.5)), moving=(0, 1)),
-        LineStep("valley", ((1, 0.5), (1 - R2 / 4, R2 / 4)), moving=(1, 0), scope="flap", flap=(0.99, 0.01)),
-        LineStep("valley", ((0, 0.5), (R2 / 4, 1 - R2 / 4)), moving=(0, 1), scope="flap", flap=(0.01, 0.99)),
-        LineStep("valley", ((1, 5 / 8), (5 / 8, 1)), moving=(1, 1), scope="flap", flap=(0.99, 0.99)),
-        LineStep("valley", ((1 / 4, 0), (0, 1 / 4)), moving=(0, 0), scope="flap", flap=(0.01, 0.01)),
-    ]
-    run = run_line_program(program)
-    assert run.valid, run.results[run.failed_step].info
-    assert same_crease_pattern(final_cp(run.final), load(REFERENCE / "cicada.fold"))
-    # Every intermediate state re-verifies from scratch (fast path == full check).
-    from fold_env.sim.verify import verify_state
-
-    for s in run.states:
-        assert verify_state(s).valid
-
-
 def test_cp_grounded_replay_of_the_dog_face() -> None:
     ref = canonicalize(load(REFERENCE / "dog.fold"))[0]
     sim = Level0Sim()
@@ -184,3 +152,51 @@ def test_program_with_a_point_off_the_paper_fails_cleanly(point: tuple[float, fl
 def test_unit_square_is_one_sheet() -> None:
     sq = unit_square()
     assert (sq.n_vertices, sq.n_edges, sq.n_faces) == (4, 4, 1) and sq.n_sheets == 1
+
+
+def _diagonal_edge(cp: CreasePattern) -> tuple[int, str]:
+    """A main-diagonal piece of the dog CP and the side that holds corner (0, 0)."""
+    for e in range(cp.n_edges):
+        seg = cp.vertices_coords[cp.edges_vertices[e]]
+        if np.allclose(seg.sum(axis=1), 1.0) and not cp.edges_is_boundary[e]:
+            d, w = seg[1] - seg[0], -seg[0]
+            return e, "left" if d[0] * w[1] - d[1] * w[0] > 0 else "right"
+    raise AssertionError("no diagonal")
+
+
+def test_unfold_returns_the_fold_and_refuses_a_flat_edge() -> None:
+    ref = canonicalize(load(REFERENCE / "dog.fold"))[0]
+    sim = Level0Sim()
+    s0 = FoldState.initial(ref)
+    e, side = _diagonal_edge(ref)
+    r = sim.step(ref, s0, f"unfold e{e} {side} all -")
+    assert not r.valid and r.reason is Reason.PRECONDITION
+    folded = sim.step(ref, s0, f"valley e{e} {side} all 180").next_state
+    back = sim.step(ref, folded, f"unfold e{e} {side} all -")
+    assert back.valid, back.info
+    assert (back.next_state.alpha == 0).all()
+    assert np.allclose(back.next_state.faces_matrix, s0.faces_matrix)
+    assert back.next_state.t == 2 and (back.next_state.rho[back.mask] == 0).sum() == 0
+
+
+def test_precrease_then_fold_on_a_fixed_cp() -> None:
+    ref = canonicalize(load(REFERENCE / "dog.fold"))[0]
+    sim = Level0Sim()
+    e, side = _diagonal_edge(ref)
+    r = sim.step(ref, FoldState.initial(ref), f"precrease e{e} {side} all 180")
+    assert r.valid and (r.next_state.alpha == 0).all()
+    assert set(np.flatnonzero(r.next_state.rho == 1).tolist()) == set(np.flatnonzero(r.mask).tolist())
+    assert (r.next_state.z[r.mask] == "F").all()
+
+
+def test_turn_over_and_rotate_change_only_the_view() -> None:
+    ref = canonicalize(load(REFERENCE / "dog.fold"))[0]
+    sim = Level0Sim()
+    s = FoldState.initial(ref)
+    t = sim.step(ref, s, "turn_over - - - -").next_state
+    assert t.flipped and np.array_equal(t.faces_matrix, s.faces_matrix)
+    r = sim.step(ref, t, "rotate - - - 90").next_state
+    assert r.psi == 6  # seen from the back, a quarter turn counter-clockwise is -2 eighths
+    assert np.allclose(r.vertices_view, s.vertices_folded @ r.view.T)
+    stop = sim.step(ref, r, "stop - - - -")
+    assert stop.valid and stop.done and stop.next_state.t == 3

@@ -1,0 +1,130 @@
+"""Benchmark of the Level-0 step (:class:`fold_env.sim.level0.Level0Sim`).
+
+Median step time over repeated runs, on one core, for:
+
+* each implemented op on a small state (the dog face CP, 8 faces);
+* a simple fold through all layers on crane-size (the reference crane CP, 72 faces) and
+  ~200-face (a 10 x 10 grid with diagonals) flat states;
+* how the step time grows with the number of faces (n x n grids with diagonals, folding
+  the sheet in half along its middle after folding it in half the other way).
+
+    python benchmarks/level0.py [--repeat 15] [--write]
+
+``--write`` replaces the Level-0 section of docs/benchmarks.md with the printed tables.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from benchmarks.report import write_section  # noqa: E402
+from fold_env.cp import CreasePattern, canonicalize, load  # noqa: E402
+from fold_env.cp.io.soup import cp_from_segments  # noqa: E402
+from fold_env.sim.level0 import Level0Sim  # noqa: E402
+from fold_env.sim.state import FoldState  # noqa: E402
+
+
+def median_ms(fn, repeat: int) -> float:
+    times = []
+    for _ in range(repeat):
+        t = time.perf_counter()
+        fn()
+        times.append(1e3 * (time.perf_counter() - t))
+    return statistics.median(times)
+
+
+def grid_with_diagonals(n: int) -> CreasePattern:
+    ts = np.linspace(0, 1, n + 1)
+    segs = [((0, 0), (1, 0)), ((1, 0), (1, 1)), ((1, 1), (0, 1)), ((0, 1), (0, 0))]
+    segs += [((0, t), (1, t)) for t in ts[1:-1]] + [((t, 0), (t, 1)) for t in ts[1:-1]]
+    for i in range(n):
+        for j in range(n):
+            segs.append(((ts[i], ts[j]), (ts[i + 1], ts[j + 1])))
+    return canonicalize(cp_from_segments(np.asarray(segs, float), ["B"] * 4 + ["U"] * (len(segs) - 4)))[0]
+
+
+def edge_on(cp: CreasePattern, p: tuple[float, float], q: tuple[float, float]) -> int:
+    """An interior edge lying on segment p-q (first found)."""
+    p, q = np.asarray(p, float), np.asarray(q, float)
+    d = (q - p) / np.hypot(*(q - p))
+    for e in range(cp.n_edges):
+        if cp.edges_is_boundary[e]:
+            continue
+        a, b = cp.vertices_coords[cp.edges_vertices[e]]
+        off = [d[0] * (x - p)[1] - d[1] * (x - p)[0] for x in (a, b)]
+        if max(abs(o) for o in off) < 1e-9:
+            return e
+    raise ValueError("no edge on that line")
+
+
+def time_step(sim: Level0Sim, cp: CreasePattern, state: FoldState, action: str, repeat: int) -> float:
+    r = sim.step(cp, state, action)
+    assert r.valid, (action, r.reason, r.info["attribution"])
+    return median_ms(lambda: sim.step(cp, state, action), repeat)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=15)
+    ap.add_argument("--write", action="store_true", help="update docs/benchmarks.md")
+    args = ap.parse_args(argv)
+    sim = Level0Sim()
+    lines = ["### Step time per op (median ms, one core)", "", "| state | faces | op | step ms |", "|---|---|---|---|"]
+
+    dog = canonicalize(load(ROOT / "tests" / "reference_models" / "dog.fold"))[0]
+    s0 = FoldState.initial(dog)
+    e = edge_on(dog, (0, 1), (1, 0))
+    folded = sim.step(dog, s0, f"valley e{e} left all 180").next_state
+    for label, state, action in [
+        ("dog CP, flat", s0, f"valley e{e} left all 180"),
+        ("dog CP, flat", s0, f"mountain e{e} left all 180"),
+        ("dog CP, flat", s0, f"precrease e{e} left all 180"),
+        ("dog CP, folded", folded, f"unfold e{e} left all -"),
+        ("dog CP, flat", s0, "turn_over - - - -"),
+        ("dog CP, flat", s0, "rotate - - - 90"),
+    ]:
+        ms = time_step(sim, dog, state, action, args.repeat)
+        lines.append(f"| {label} | {dog.n_faces} | `{action.split()[0]}` | {ms:.3f} |")
+
+    crane = canonicalize(load(ROOT / "fold_env" / "data" / "crane.fold"))[0]
+    ec = edge_on(crane, (0, 1), (1, 0))
+    ms = time_step(sim, crane, FoldState.initial(crane), f"valley e{ec} left all 180", args.repeat)
+    lines.append(f"| crane CP, flat, fold along the diagonal | {crane.n_faces} | `valley` | {ms:.3f} |")
+    g10 = grid_with_diagonals(10)
+    eg = edge_on(g10, (0.5, 0), (0.5, 1))
+    ms = time_step(sim, g10, FoldState.initial(g10), f"valley e{eg} left all 180", args.repeat)
+    lines.append(f"| 10x10 grid + diagonals, flat, fold in half | {g10.n_faces} | `valley` | {ms:.3f} |")
+
+    lines += ["", "### Growth with size: second fold in half of an n x n grid (median ms)", ""]
+    lines += ["| n | faces | overlapping pairs after | step ms |", "|---|---|---|---|"]
+    for n in (2, 4, 6, 8, 10, 12):
+        g = grid_with_diagonals(n)
+        first = sim.step(g, FoldState.initial(g), f"valley e{edge_on(g, (0.5, 0), (0.5, 1))} left all 180")
+        assert first.valid
+        ex = edge_on(g, (0, 0.5), (0.5, 0.5))
+        r = sim.step(g, first.next_state, f"valley e{ex} left all 180")
+        if not r.valid:
+            r = sim.step(g, first.next_state, f"valley e{ex} right all 180")
+            action = f"valley e{ex} right all 180"
+        else:
+            action = f"valley e{ex} left all 180"
+        ms = time_step(sim, g, first.next_state, action, args.repeat)
+        lines.append(f"| {n} | {g.n_faces} | {len(r.next_state.pairs)} | {ms:.2f} |")
+    text = "\n".join(lines)
+    print(text)
+    if args.write:
+        write_section("Level-0 step", text, command="python benchmarks/level0.py --write")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,64 @@
+"""Draw the canonical case of every implemented op for docs/ops.md.
+
+    python scripts/make_ops_figures.py   # writes docs/img/ops/*.png
+
+Each figure: the crease pattern after the step (changed creases highlighted), the
+folded state before, and the folded state after.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+
+from fold_env.render.cp_plot import plot_cp
+from fold_env.render.folded2d import plot_folded
+from fold_env.sim.level0 import Level0Sim
+from fold_env.sim.program import LineStep as S
+from fold_env.sim.program import run_line_program
+
+OUT = Path(__file__).resolve().parent.parent / "docs" / "img" / "ops"
+
+HALF = S("valley", ((0.5, 0), (0.5, 1)), moving=(1, 0.5))
+CASES = {
+    "valley": ([], S("valley", ((1, 0), (0, 1)), moving=(1, 1))),
+    "mountain": ([], S("mountain", ((1, 0), (0, 1)), moving=(1, 1))),
+    "precrease": ([], S("precrease", ((0.5, 0), (0.5, 1)), moving=(1, 0.5))),
+    "valley_all_layers": ([HALF], S("valley", ((0, 0.5), (0.5, 0.5)), moving=(0.25, 0.9))),
+    "valley_flap": (
+        [HALF],
+        S("valley", ((0.75, 1), (1, 0.75)), moving=(1, 1), scope="flap", flap=(0.99, 0.99)),
+    ),
+    "turn_over": ([HALF], S("turn_over")),
+    "rotate": ([HALF], S("rotate", angle=90)),
+}
+
+
+def crease_label(state) -> object:
+    return state.cp.replace(edges_assignment=state.z.tolist(), edges_foldAngle=state.alpha)
+
+
+def main() -> None:
+    OUT.mkdir(parents=True, exist_ok=True)
+    for name, (setup, step) in CASES.items():
+        run = run_line_program([*setup, step], sim=Level0Sim())
+        assert run.valid, (name, run.results[-1].info)
+        before, after = run.states[-2], run.states[-1]
+        changed = np.flatnonzero(run.results[-1].mask) if after.cp is before.cp else []
+        fig, axes = plt.subplots(1, 3, figsize=(9, 3), dpi=90)
+        plot_cp(crease_label(after), axes[0], highlight_edges=changed, title="crease pattern after")
+        plot_folded(before, axes[1], title="before")
+        plot_folded(after, axes[2], title="after")
+        fig.suptitle(name.replace("_", " "))
+        fig.savefig(OUT / f"{name}.png", bbox_inches="tight")
+        plt.close(fig)
+        print(f"wrote {OUT / f'{name}.png'}")
+
+
+if __name__ == "__main__":
+    main()
