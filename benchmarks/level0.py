@@ -49,7 +49,9 @@ def grid_with_diagonals(n: int) -> CreasePattern:
     for i in range(n):
         for j in range(n):
             segs.append(((ts[i], ts[j]), (ts[i + 1], ts[j + 1])))
-    return canonicalize(cp_from_segments(np.asarray(segs, float), ["B"] * 4 + ["U"] * (len(segs) - 4)))[0]
+    return canonicalize(
+        cp_from_segments(np.asarray(segs, float), ["B"] * 4 + ["U"] * (len(segs) - 4))
+    )[0]
 
 
 def edge_on(cp: CreasePattern, p: tuple[float, float], q: tuple[float, float]) -> int:
@@ -66,7 +68,9 @@ def edge_on(cp: CreasePattern, p: tuple[float, float], q: tuple[float, float]) -
     raise ValueError("no edge on that line")
 
 
-def time_step(sim: Level0Sim, cp: CreasePattern, state: FoldState, action: str, repeat: int) -> float:
+def time_step(
+    sim: Level0Sim, cp: CreasePattern, state: FoldState, action: str, repeat: int
+) -> float:
     r = sim.step(cp, state, action)
     assert r.valid, (action, r.reason, r.info["attribution"])
     return median_ms(lambda: sim.step(cp, state, action), repeat)
@@ -78,7 +82,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--write", action="store_true", help="update docs/benchmarks.md")
     args = ap.parse_args(argv)
     sim = Level0Sim()
-    lines = ["### Step time per op (median ms, one core)", "", "| state | faces | op | step ms |", "|---|---|---|---|"]
+    lines = [
+        "### Step time per op (median ms, one core)",
+        "",
+        "| state | faces | op | step ms |",
+        "|---|---|---|---|",
+    ]
 
     dog = canonicalize(load(ROOT / "tests" / "reference_models" / "dog.fold"))[0]
     s0 = FoldState.initial(dog)
@@ -98,17 +107,23 @@ def main(argv: list[str] | None = None) -> int:
     crane = canonicalize(load(ROOT / "fold_env" / "data" / "crane.fold"))[0]
     ec = edge_on(crane, (0, 1), (1, 0))
     ms = time_step(sim, crane, FoldState.initial(crane), f"valley e{ec} left all 180", args.repeat)
-    lines.append(f"| crane CP, flat, fold along the diagonal | {crane.n_faces} | `valley` | {ms:.3f} |")
+    lines.append(
+        f"| crane CP, flat, fold along the diagonal | {crane.n_faces} | `valley` | {ms:.3f} |"
+    )
     g10 = grid_with_diagonals(10)
     eg = edge_on(g10, (0.5, 0), (0.5, 1))
     ms = time_step(sim, g10, FoldState.initial(g10), f"valley e{eg} left all 180", args.repeat)
-    lines.append(f"| 10x10 grid + diagonals, flat, fold in half | {g10.n_faces} | `valley` | {ms:.3f} |")
+    lines.append(
+        f"| 10x10 grid + diagonals, flat, fold in half | {g10.n_faces} | `valley` | {ms:.3f} |"
+    )
 
     lines += ["", "### Growth with size: second fold in half of an n x n grid (median ms)", ""]
     lines += ["| n | faces | overlapping pairs after | step ms |", "|---|---|---|---|"]
     for n in (2, 4, 6, 8, 10, 12):
         g = grid_with_diagonals(n)
-        first = sim.step(g, FoldState.initial(g), f"valley e{edge_on(g, (0.5, 0), (0.5, 1))} left all 180")
+        first = sim.step(
+            g, FoldState.initial(g), f"valley e{edge_on(g, (0.5, 0), (0.5, 1))} left all 180"
+        )
         assert first.valid
         ex = edge_on(g, (0, 0.5), (0.5, 0.5))
         r = sim.step(g, first.next_state, f"valley e{ex} left all 180")

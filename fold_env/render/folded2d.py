@@ -50,7 +50,9 @@ def stacking_order(state: FoldState) -> list[int]:
     return order
 
 
-def plot_folded(state: FoldState, ax: Axes | None = None, *, title: str | None = None, alpha: float = 0.85) -> Axes:
+def plot_folded(
+    state: FoldState, ax: Axes | None = None, *, title: str | None = None, alpha: float = 0.85
+) -> Axes:
     """Draw the folded state on ``ax`` (a new figure if None) and return the axes."""
     import matplotlib
 

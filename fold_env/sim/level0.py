@@ -262,13 +262,20 @@ class Level0Sim:
                 seed = _face_at(state, view.T @ np.asarray(flap_point, dtype=float), viewer)
             else:
                 return self._invalid(
-                    state, Reason.BAD_TOKEN, Attribution(message="a flap fold needs flap_point or flap_paper_point"), t0
+                    state,
+                    Reason.BAD_TOKEN,
+                    Attribution(message="a flap fold needs flap_point or flap_paper_point"),
+                    t0,
                 )
             if seed is None:
-                return self._invalid(state, Reason.PRECONDITION, Attribution(message="no paper under flap_point"), t0)
+                return self._invalid(
+                    state, Reason.PRECONDITION, Attribution(message="no paper under flap_point"), t0
+                )
             flap = flap_region(state, n_m, d, seed, moving_side=1, towards=towards)
         elif scope != "all":
-            return self._invalid(state, Reason.BAD_TOKEN, Attribution(message=f"unknown scope {scope!r}"), t0)
+            return self._invalid(
+                state, Reason.BAD_TOKEN, Attribution(message=f"unknown scope {scope!r}"), t0
+            )
         try:
             split_state, _parent_edge, parent_face = split_along_line(state, n_m, d, faces=flap)
         except ValueError as exc:

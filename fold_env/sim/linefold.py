@@ -139,7 +139,9 @@ def fold_along_line(
                         message="the flap's seed face is not on the moving side",
                     ),
                 )
-            flap_mask = flap_region(state, n, d, seed_face, moving_side=moving_side, towards=towards)
+            flap_mask = flap_region(
+                state, n, d, seed_face, moving_side=moving_side, towards=towards
+            )
         moving = candidates & np.asarray(flap_mask, dtype=bool)
     else:
         raise ValueError(f"unknown scope {scope!r}")
@@ -315,8 +317,10 @@ def flap_region(
     while True:
         # j is in the way of moving i when it lies on i's swing side (above i for +z).
         cand = np.concatenate(
-            [j[flap[i] & ~flap[j] & allowed[j] & (above == -towards)],
-             i[flap[j] & ~flap[i] & allowed[i] & (above == towards)]]
+            [
+                j[flap[i] & ~flap[j] & allowed[j] & (above == -towards)],
+                i[flap[j] & ~flap[i] & allowed[i] & (above == towards)],
+            ]
         )
         new = [int(g) for g in np.unique(cand) if _overlaps_flap(parts, g, flap, state, i, j)]
         if not new:
@@ -326,7 +330,9 @@ def flap_region(
                 grow(g, flap)
 
 
-def _moving_parts(state: FoldState, n: np.ndarray, d: float, moving_side: int, side: np.ndarray) -> list:
+def _moving_parts(
+    state: FoldState, n: np.ndarray, d: float, moving_side: int, side: np.ndarray
+) -> list:
     """Folded polygon of each face's part on the moving side (None if it has none)."""
     from shapely.geometry import Polygon
 
@@ -335,7 +341,14 @@ def _moving_parts(state: FoldState, n: np.ndarray, d: float, moving_side: int, s
     big = 4.0 * (cp.scale + abs(d)) + float(np.abs(vf).max(initial=0.0))
     t = np.array([-n[1], n[0]])
     c = n * d
-    half = Polygon([c + big * t, c - big * t, c - big * t + moving_side * big * n, c + big * t + moving_side * big * n])
+    half = Polygon(
+        [
+            c + big * t,
+            c - big * t,
+            c - big * t + moving_side * big * n,
+            c + big * t + moving_side * big * n,
+        ]
+    )
     parts = []
     for f, cyc in enumerate(cp.faces_vertices):
         if side[f] == -moving_side:
@@ -346,11 +359,14 @@ def _moving_parts(state: FoldState, n: np.ndarray, d: float, moving_side: int, s
     return parts
 
 
-def _overlaps_flap(parts: list, g: int, flap: np.ndarray, state: FoldState, i: np.ndarray, j: np.ndarray) -> bool:
+def _overlaps_flap(
+    parts: list, g: int, flap: np.ndarray, state: FoldState, i: np.ndarray, j: np.ndarray
+) -> bool:
     if parts[g] is None or parts[g].is_empty:
         return False
     tol = 1e-12 * state.cp.scale**2
     partners = np.concatenate([j[(i == g) & flap[j]], i[(j == g) & flap[i]]])
     return any(
-        parts[f] is not None and parts[g].intersection(parts[f]).area > tol for f in partners.tolist()
+        parts[f] is not None and parts[g].intersection(parts[f]).area > tol
+        for f in partners.tolist()
     )

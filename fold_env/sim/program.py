@@ -34,7 +34,9 @@ def unit_square() -> CreasePattern:
     """The blank unit square, [0, 1]², as a crease pattern."""
     corners = [(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)]
     segs = np.array([(corners[i], corners[(i + 1) % 4]) for i in range(4)], dtype=float)
-    return cp_from_segments(segs, ["B"] * 4, metadata={"file_spec": 1.2, "frame_classes": ["creasePattern"]})
+    return cp_from_segments(
+        segs, ["B"] * 4, metadata={"file_spec": 1.2, "frame_classes": ["creasePattern"]}
+    )
 
 
 @dataclass(frozen=True)
@@ -143,4 +145,3 @@ def run_line_program(
         state = result.next_state
         run.states.append(state)
     return run
-

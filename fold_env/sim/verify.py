@@ -44,7 +44,11 @@ def verify_state(state: FoldState, *, tol: float = 1e-7) -> VerifyReport:
     gram = np.einsum("fji,fjk->fik", mats, mats)
     bad = np.flatnonzero(np.abs(gram - np.eye(2)).max(axis=(1, 2)) > tol)
     if len(bad):
-        return VerifyReport(False, Reason.SELF_INTERSECTION, Attribution(faces=tuple(bad.tolist()), message="a face is stretched"))
+        return VerifyReport(
+            False,
+            Reason.SELF_INTERSECTION,
+            Attribution(faces=tuple(bad.tolist()), message="a face is stretched"),
+        )
     pos = np.full((cp.n_vertices, 2), np.nan)
     for f, cyc in enumerate(cp.faces_vertices):
         idx = list(cyc)
@@ -53,16 +57,30 @@ def verify_state(state: FoldState, *, tol: float = 1e-7) -> VerifyReport:
         off = np.hypot(*(img[known] - pos[idx][known]).T) if known.any() else np.zeros(0)
         if (off > tol_len).any():
             v = int(np.asarray(idx)[known][np.argmax(off)])
-            return VerifyReport(False, Reason.KAWASAKI, Attribution(vertices=(v,), faces=(f,), message="faces disagree where vertex lands (no rigid closure)"))
+            return VerifyReport(
+                False,
+                Reason.KAWASAKI,
+                Attribution(
+                    vertices=(v,),
+                    faces=(f,),
+                    message="faces disagree where vertex lands (no rigid closure)",
+                ),
+            )
         pos[np.asarray(idx)[~known]] = img[~known]
     # 2. crease angles agree with the motion
     ef = cp.edges_faces
     inner = np.flatnonzero((ef >= 0).all(axis=1))
     for e in inner.tolist():
         a, b = int(ef[e, 0]), int(ef[e, 1])
-        same = np.abs(mats[a] - mats[b]).max() <= tol and np.abs(trans[a] - trans[b]).max() <= tol_len
+        same = (
+            np.abs(mats[a] - mats[b]).max() <= tol and np.abs(trans[a] - trans[b]).max() <= tol_len
+        )
         if same != (abs(state.alpha[e]) < 1e-9):
-            return VerifyReport(False, Reason.PRECONDITION, Attribution(edges=(e,), message="fold angle disagrees with the faces' motion"))
+            return VerifyReport(
+                False,
+                Reason.PRECONDITION,
+                Attribution(edges=(e,), message="fold angle disagrees with the faces' motion"),
+            )
     # 3. local checks of the current assignment
     assign = np.where(state.alpha > 0, "V", np.where(state.alpha < 0, "M", "F")).astype("<U1")
     assign[cp.edges_is_boundary] = "B"
@@ -71,19 +89,31 @@ def verify_state(state: FoldState, *, tol: float = 1e-7) -> VerifyReport:
         v = np.concatenate([report.odd_degree, report.kawasaki_failures])
         return VerifyReport(False, Reason.KAWASAKI, Attribution(vertices=tuple(int(x) for x in v)))
     if len(report.maekawa_failures):
-        return VerifyReport(False, Reason.MAEKAWA, Attribution(vertices=tuple(report.maekawa_failures.tolist())))
+        return VerifyReport(
+            False, Reason.MAEKAWA, Attribution(vertices=tuple(report.maekawa_failures.tolist()))
+        )
     # 4. layers
     from .layers import build_layer_problem, check_orders
 
     geometry = FlatGeometry(mats, trans, state.faces_orientation, pos, 0.0, -1)
     problem = build_layer_problem(cp, geometry, assign)
     pairs = np.asarray(problem.pairs).reshape(-1, 2)
-    order = np.lexsort((state.pairs[:, 1], state.pairs[:, 0])) if len(state.pairs) else np.zeros(0, int)
+    order = (
+        np.lexsort((state.pairs[:, 1], state.pairs[:, 0])) if len(state.pairs) else np.zeros(0, int)
+    )
     mine = np.asarray(state.pairs)[order]
     if mine.shape != pairs.shape or not np.array_equal(mine, pairs):
-        return VerifyReport(False, Reason.NO_LAYER_ORDER, Attribution(message="the state's overlapping pairs are not the geometry's"))
+        return VerifyReport(
+            False,
+            Reason.NO_LAYER_ORDER,
+            Attribution(message="the state's overlapping pairs are not the geometry's"),
+        )
     violations = check_orders(problem, np.asarray(state.above)[order])
     if violations:
         faces = sorted({f for v in violations for f in v.faces})
-        return VerifyReport(False, Reason.NO_LAYER_ORDER, Attribution(faces=tuple(faces), message=violations[0].kind))
+        return VerifyReport(
+            False,
+            Reason.NO_LAYER_ORDER,
+            Attribution(faces=tuple(faces), message=violations[0].kind),
+        )
     return VerifyReport(True, Reason.OK)

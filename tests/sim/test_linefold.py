@@ -44,7 +44,11 @@ def test_valley_diagonal_from_the_blank_square() -> None:
     assert s.order_of(moved, fixed) == 1  # a valley lands on top, towards the viewer
     assert np.allclose(folded_image(s, (1, 1)), (0, 0))
     # FOLD faceOrders: the moved face lies on the side the fixed face's normal points to.
-    assert [moved, fixed, 1] in s.face_orders() or [fixed, moved, -1 * int(s.faces_orientation[moved])] in s.face_orders()
+    assert [moved, fixed, 1] in s.face_orders() or [
+        fixed,
+        moved,
+        -1 * int(s.faces_orientation[moved]),
+    ] in s.face_orders()
 
 
 def test_mountain_goes_behind() -> None:
@@ -98,7 +102,9 @@ def test_cp_grounded_replay_of_the_dog_face() -> None:
     d, w = v - u, -u
     left_has_origin = d[0] * w[1] - d[1] * w[0] > 0
     side = "left" if left_has_origin else "right"
-    r = sim.step(ref, s, {"op": "valley", "edge": int(e), "side": side, "scope": "all", "angle": 180})
+    r = sim.step(
+        ref, s, {"op": "valley", "edge": int(e), "side": side, "scope": "all", "angle": 180}
+    )
     assert r.valid, r.info
     folded = r.next_state
     # All three diagonal pieces fold, as valleys, in one step.
@@ -111,7 +117,9 @@ def test_invalid_actions_leave_the_state_untouched() -> None:
     sim = Level0Sim()
     s = FoldState.initial(ref)
     boundary = int(np.flatnonzero(ref.edges_is_boundary)[0])
-    r = sim.step(ref, s, {"op": "valley", "edge": boundary, "side": "left", "scope": "all", "angle": 180})
+    r = sim.step(
+        ref, s, {"op": "valley", "edge": boundary, "side": "left", "scope": "all", "angle": 180}
+    )
     assert not r.valid and r.reason is Reason.EDGE_NOT_CREASE and r.next_state is s
     r = sim.step(ref, s, "valley e999 left all 180")
     assert not r.valid and r.reason is Reason.BAD_TOKEN and not r.mask.any()
@@ -122,7 +130,9 @@ def test_invalid_actions_leave_the_state_untouched() -> None:
         if ref.edges_assignment[e] == "M"
         and not np.allclose(ref.vertices_coords[ref.edges_vertices[e]].sum(axis=1), 1.0)
     )
-    r = sim.step(ref, s, {"op": "valley", "edge": int(ear), "side": "left", "scope": "all", "angle": 180})
+    r = sim.step(
+        ref, s, {"op": "valley", "edge": int(ear), "side": "left", "scope": "all", "angle": 180}
+    )
     assert not r.valid and r.reason is Reason.LINE_CUTS_FACE and r.info["attribution"]["faces"]
     assert r.next_state is s
 
@@ -185,7 +195,9 @@ def test_precrease_then_fold_on_a_fixed_cp() -> None:
     e, side = _diagonal_edge(ref)
     r = sim.step(ref, FoldState.initial(ref), f"precrease e{e} {side} all 180")
     assert r.valid and (r.next_state.alpha == 0).all()
-    assert set(np.flatnonzero(r.next_state.rho == 1).tolist()) == set(np.flatnonzero(r.mask).tolist())
+    assert set(np.flatnonzero(r.next_state.rho == 1).tolist()) == set(
+        np.flatnonzero(r.mask).tolist()
+    )
     assert (r.next_state.z[r.mask] == "F").all()
 
 

@@ -28,8 +28,20 @@ PROGRAMS = {
         S("valley", ((1, 0), (0, 1)), moving=(1, 1)),
         S("valley", ((1, 0.5), (0.5, 0.5)), moving=(1, 0)),
         S("valley", ((0, 0.5), (0.5, 0.5)), moving=(0, 1)),
-        S("valley", ((1, 0.5), (1 - R2 / 4, R2 / 4)), moving=(1, 0), scope="flap", flap=(0.99, 0.01)),
-        S("valley", ((0, 0.5), (R2 / 4, 1 - R2 / 4)), moving=(0, 1), scope="flap", flap=(0.01, 0.99)),
+        S(
+            "valley",
+            ((1, 0.5), (1 - R2 / 4, R2 / 4)),
+            moving=(1, 0),
+            scope="flap",
+            flap=(0.99, 0.01),
+        ),
+        S(
+            "valley",
+            ((0, 0.5), (R2 / 4, 1 - R2 / 4)),
+            moving=(0, 1),
+            scope="flap",
+            flap=(0.01, 0.99),
+        ),
         S("valley", ((1, 5 / 8), (5 / 8, 1)), moving=(1, 1), scope="flap", flap=(0.99, 0.99)),
         S("valley", ((1 / 4, 0), (0, 1 / 4)), moving=(0, 0), scope="flap", flap=(0.01, 0.01)),
     ],
@@ -39,8 +51,20 @@ PROGRAMS = {
         S("valley", ((0.5, 0.5), (0, 0.5)), moving=(0, 1)),
         S("valley", ((0.75, 0.25), (0.5, 0)), moving=(1, 0), scope="flap", flap=(0.98, 0.01)),
         S("valley", ((0.25, 0.75), (0, 0.5)), moving=(0, 1), scope="flap", flap=(0.01, 0.98)),
-        S("valley", ((0.75, 0.25), (0.5 + R2 / 4, 0)), moving=(1, 0), scope="flap", flap=(0.98, 0.01)),
-        S("valley", ((0.25, 0.75), (0, 0.5 + R2 / 4)), moving=(0, 1), scope="flap", flap=(0.01, 0.98)),
+        S(
+            "valley",
+            ((0.75, 0.25), (0.5 + R2 / 4, 0)),
+            moving=(1, 0),
+            scope="flap",
+            flap=(0.98, 0.01),
+        ),
+        S(
+            "valley",
+            ((0.25, 0.75), (0, 0.5 + R2 / 4)),
+            moving=(0, 1),
+            scope="flap",
+            flap=(0.01, 0.98),
+        ),
         S("valley", ((1, 0.75), (0.75, 1)), moving=(1, 1), scope="flap", flap=(0.99, 0.99)),
         S("valley", ((1, 0.5), (0.5, 1)), moving=(0.8, 0.8), scope="flap", flap=(0.8, 0.8)),
         S("mountain", ((0.5, 0), (0, 0.5)), moving=(0, 0), scope="flap", flap=(0.01, 0.01)),
@@ -71,13 +95,19 @@ def test_program_reproduces_the_reference(name: str) -> None:
 def test_paper_in_the_way_moves_with_the_flap() -> None:
     # Kabuto after step 7: folding the back point towards the viewer swings it through
     # the front layer, so the front layer's flap must move with it.
-    prog = [*PROGRAMS["kabuto"][:7], S("valley", ((0.5, 0), (0, 0.5)), moving=(0, 0), scope="flap", flap=(0.01, 0.01))]
+    prog = [
+        *PROGRAMS["kabuto"][:7],
+        S("valley", ((0.5, 0), (0, 0.5)), moving=(0, 0), scope="flap", flap=(0.01, 0.01)),
+    ]
     run = run_line_program(prog)
     assert run.valid
     assert len(run.results[-1].info["moving_faces"]) == 2
     assert verify_state(run.final).valid
     # After step 9 the front point is out of the way: the back point moves alone.
-    prog = [*PROGRAMS["kabuto"][:9], S("valley", ((0.5, 0), (0, 0.5)), moving=(0, 0), scope="flap", flap=(0.01, 0.01))]
+    prog = [
+        *PROGRAMS["kabuto"][:9],
+        S("valley", ((0.5, 0), (0, 0.5)), moving=(0, 0), scope="flap", flap=(0.01, 0.01)),
+    ]
     run = run_line_program(prog)
     assert run.valid and len(run.results[-1].info["moving_faces"]) == 1
 
