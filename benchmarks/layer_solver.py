@@ -48,6 +48,7 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=7)
     ap.add_argument("--limit", type=int, default=10_000)
+    ap.add_argument("--write", action="store_true", help="update docs/benchmarks.md")
     args = ap.parse_args(argv)
     rows = []
     for name, path, expected, ff_ms in CASES:
@@ -66,19 +67,32 @@ def main(argv: list[str] | None = None) -> int:
         )
         c = problem.counts()
         rows.append((name, cp.n_faces, c, result, expected, t_geom, t_build, t_solve, ff_ms))
-    print(f"median of {args.repeat} runs, one core, count limit {args.limit}\n")
-    print(
+    lines = [
+        f"median of {args.repeat} runs, one core, count limit {args.limit}",
+        "",
         "| CP | faces | variables | taco-taco | taco-tortilla | tortilla-tortilla | transitivity "
         "(all / kept) | states | Flat-Folder states | fold geometry ms | build ms | solve ms | "
-        "build+solve ms | Flat-Folder setup+solve ms (JS, published) |"
-    )
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+        "build+solve ms | Flat-Folder setup+solve ms (JS, published) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
     for name, n_f, c, r, exp, tg, tb, ts, ff in rows:
         states = f"{r.count}{'+' if r.limited else ''}"
-        print(
+        lines.append(
             f"| {name} | {n_f} | {c['variables']} | {c['taco_taco']} | {c['taco_tortilla']} | "
             f"{c['tortilla_tortilla']} | {c['transitivity_all']} / {c['transitivity']} | {states} | "
             f"{exp} | {tg:.1f} | {tb:.1f} | {ts:.1f} | {tb + ts:.1f} | {ff:.1f} |"
+        )
+    text = "\n".join(lines)
+    print(text)
+    if args.write:
+        from benchmarks.report import write_section
+
+        write_section(
+            "Layer solver",
+            text,
+            command="python benchmarks/layer_solver.py --write",
+            notes="Target (Level-0 issue): full layer solve of the crane CP, build + solve "
+            "counting all states, <= 30 ms on one core.",
         )
     return 0
 

@@ -137,7 +137,16 @@ def main(argv: list[str] | None = None) -> int:
     text = "\n".join(lines)
     print(text)
     if args.write:
-        write_section("Level-0 step", text, command="python benchmarks/level0.py --write")
+        write_section(
+            "Level-0 step",
+            text,
+            command="python benchmarks/level0.py --write",
+            notes="Targets (Level-0 issue): a simple fold on a crane-size flat state <= 0.2 ms "
+            "median; a verified compound fold <= 2 ms. **Not met**: every step rebuilds the "
+            "overlap arrangement and the layer constraints of the whole state (about 75% of "
+            "the time), so even an 8-face step costs ~3 ms. Incremental maintenance (only the "
+            "moving faces' overlaps) is the planned fix.",
+        )
     return 0
 
 
