@@ -77,13 +77,19 @@ def develop_folded_form(
             a, b = anchor
             origin2 = out[a]
         e1 = pts[b] - pts[a]
-        e1 /= np.linalg.norm(e1)
+        length = np.linalg.norm(e1)
+        if length <= tol or np.linalg.norm(n) == 0:
+            raise GeometryError("has a zero-length side or no area", element=("face", f))
+        e1 /= length
         e2 = np.cross(n, e1)
         if anchor is None:
             d1 = np.array([1.0, 0.0])
         else:
             d1 = out[b] - out[a]
-            d1 /= np.linalg.norm(d1)
+            norm = np.linalg.norm(d1)
+            if norm <= tol:
+                raise GeometryError("has a zero-length side", element=("face", f))
+            d1 /= norm
         d2 = np.array([-d1[1], d1[0]])
         rel = p - pts[a]
         flat = origin2 + np.outer(rel @ e1, d1) + np.outer(rel @ e2, d2)

@@ -7,14 +7,13 @@ line's alpha proportional to |angle| / 180 (as Origami Simulator's SVG opacity).
 
 from __future__ import annotations
 
-import io
 import os
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..cp.io.atomic import atomic_write_bytes
 from ..cp.pattern import CreasePattern
+from .png import save_axes_png
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes
@@ -89,10 +88,4 @@ def save_cp_png(cp: CreasePattern, path: str | os.PathLike[str], **kwargs: Any) 
     import matplotlib
 
     matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
-
-    ax = plot_cp(cp, **kwargs)
-    buf = io.BytesIO()
-    ax.figure.savefig(buf, format="png", bbox_inches="tight")
-    plt.close(ax.figure)
-    atomic_write_bytes(path, buf.getvalue())
+    save_axes_png(plot_cp(cp, **kwargs), path)

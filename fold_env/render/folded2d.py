@@ -9,13 +9,12 @@ are broken at the first remaining face).
 
 from __future__ import annotations
 
-import io
 import os
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..cp.io.atomic import atomic_write_bytes
+from .png import save_axes_png
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes
@@ -93,10 +92,4 @@ def save_folded_png(state: FoldState, path: str | os.PathLike[str], **kwargs: An
     import matplotlib
 
     matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
-
-    ax = plot_folded(state, **kwargs)
-    buf = io.BytesIO()
-    ax.figure.savefig(buf, format="png", bbox_inches="tight")
-    plt.close(ax.figure)
-    atomic_write_bytes(path, buf.getvalue())
+    save_axes_png(plot_folded(state, **kwargs), path)
