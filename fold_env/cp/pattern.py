@@ -478,15 +478,21 @@ def _json_number(x: float) -> float | int:
     return int(x) if float(x).is_integer() else x
 
 
-def _as_coords(data: Any, limits: Limits) -> np.ndarray:
+def _sized_list(data: Any, key: str, what: str, noun: str, limit: int) -> int:
+    """Length of a FOLD array that must be a list, checked against its size limit."""
     if isinstance(data, (str, bytes, Mapping)):
-        raise FormatError("vertices_coords must be a list of [x, y] pairs")
+        raise FormatError(f"{key} must be a list of {what}")
     try:
         n = len(data)
     except TypeError as exc:
-        raise FormatError("vertices_coords must be a list of [x, y] pairs") from exc
-    if n > limits.max_vertices:
-        raise SizeLimitError(f"{n} vertices exceed the limit of {limits.max_vertices}")
+        raise FormatError(f"{key} must be a list of {what}") from exc
+    if n > limit:
+        raise SizeLimitError(f"{n} {noun} exceed the limit of {limit}")
+    return n
+
+
+def _as_coords(data: Any, limits: Limits) -> np.ndarray:
+    n = _sized_list(data, "vertices_coords", "[x, y] pairs", "vertices", limits.max_vertices)
     if n == 0:
         return np.zeros((0, 2), dtype=np.float64)
     rows = []
@@ -522,14 +528,7 @@ def _as_coords(data: Any, limits: Limits) -> np.ndarray:
 
 
 def _as_edges(data: Any, n_v: int, limits: Limits) -> np.ndarray:
-    if isinstance(data, (str, bytes, Mapping)):
-        raise FormatError("edges_vertices must be a list of [u, v] pairs")
-    try:
-        n = len(data)
-    except TypeError as exc:
-        raise FormatError("edges_vertices must be a list of [u, v] pairs") from exc
-    if n > limits.max_edges:
-        raise SizeLimitError(f"{n} edges exceed the limit of {limits.max_edges}")
+    n = _sized_list(data, "edges_vertices", "[u, v] pairs", "edges", limits.max_edges)
     if n == 0:
         return np.zeros((0, 2), dtype=np.int64)
     try:
