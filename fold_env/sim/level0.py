@@ -17,8 +17,9 @@ How a token action picks its fold (see ``docs/ops.md``):
   flap (``unfold`` always moves the flap);
 * valley swings towards the viewer, mountain away; ``angle`` must be 180 for flat states.
 
-Implemented now: valley, mountain, precrease, unfold, turn_over, rotate, stop. The
-compound ops and partial angles answer ``unsupported`` (a no-op) until they land.
+Implemented now: valley, mountain, precrease, unfold, inside_reverse, outside_reverse
+(:mod:`fold_env.sim.reverse`), turn_over, rotate, stop. The other compound ops and
+partial angles answer ``unsupported`` (a no-op) until they land.
 """
 
 from __future__ import annotations
@@ -33,9 +34,15 @@ from ..cp.pattern import CreasePattern
 from .actions import ActionParseError, FoldAction, Op, Scope, Side
 from .linefold import LineFoldOutcome, flap_region, fold_along_line, line_through, side_of_faces
 from .reasons import Attribution, Reason
+from .reverse import reverse_fold
 from .state import FoldState, view_matrix
 
 __all__ = ["Level0Sim", "StepResult"]
+
+#: Reverse-fold ops and the kind :func:`~fold_env.sim.reverse.reverse_fold` takes.
+_REVERSE = {Op.INSIDE_REVERSE: "inside", Op.OUTSIDE_REVERSE: "outside"}
+_REVERSE_BY_NAME = {op.value: kind for op, kind in _REVERSE.items()}
+_LINE_OPS = ("valley", "mountain", "precrease", *_REVERSE_BY_NAME)
 
 
 @dataclass(frozen=True)
@@ -77,7 +84,7 @@ class Level0Sim:
             k = round(act.angle / 45.0)
             psi = (state.psi + (-k if state.flipped else k)) % 8
             return self._valid(state, state.evolve(psi=psi, t=state.t + 1), None, t0)
-        if op in (Op.VALLEY, Op.MOUNTAIN, Op.PRECREASE, Op.UNFOLD):
+        if op in (Op.VALLEY, Op.MOUNTAIN, Op.PRECREASE, Op.UNFOLD, *_REVERSE):
             return self._line_op(cp, state, act, t0)
         return self._invalid(
             state,
@@ -116,6 +123,21 @@ class Level0Sim:
         moving_side = int(side_now[seed])
         viewer = -1 if state.flipped else 1
         scope = "flap" if act.scope is Scope.FLAP else "all"
+        if act.op in _REVERSE:
+            rev = reverse_fold(
+                state,
+                n,
+                d,
+                kind=_REVERSE[act.op],
+                moving_side=moving_side,
+                scope=scope,
+                seed_face=seed,
+                verify=self.verify,
+            )
+            if not rev.valid:
+                return self._invalid(state, rev.reason, rev.attribution, t0)
+            assert rev.state is not None
+            return self._valid(state, rev.state.evolve(t=state.t + 1), rev, t0)
         if act.op is Op.UNFOLD:
             if abs(state.alpha[e]) < 180.0 - 1e-9:
                 return self._invalid(
@@ -223,9 +245,11 @@ class Level0Sim:
         """A Line-Folder style fold: ``line = [[ux, uy], d]`` in the *view* frame; the
         paper with u·x > d moves. Faces the line crosses are split first (new creases),
         so the returned state may live on a larger crease pattern. ``op``: valley,
-        mountain or precrease; ``scope="flap"`` with ``flap_point`` (view coordinates)
-        moves the flap under that point (the layer nearest the viewer), or with
-        ``flap_paper_point`` (paper coordinates) the flap holding that point of the paper."""
+        mountain, precrease, inside_reverse or outside_reverse; ``scope="flap"`` with
+        ``flap_point`` (view coordinates) moves the flap under that point (the layer
+        nearest the viewer), or with ``flap_paper_point`` (paper coordinates) the flap
+        holding that point of the paper (a reverse fold's flap is the paper joined to it
+        beyond the line, without the "paper in the way" closure)."""
         from .split import split_along_line
 
         t0 = time.perf_counter()
@@ -245,7 +269,7 @@ class Level0Sim:
                 Attribution(message="line normal must be finite and non-zero"),
                 t0,
             )
-        if op not in ("valley", "mountain", "precrease"):
+        if op not in _LINE_OPS:
             return self._invalid(
                 state, Reason.BAD_TOKEN, Attribution(message=f"unknown line-mode op {op!r}"), t0
             )
@@ -271,7 +295,15 @@ class Level0Sim:
                 return self._invalid(
                     state, Reason.PRECONDITION, Attribution(message="no paper under flap_point"), t0
                 )
-            flap = flap_region(state, n_m, d, seed, moving_side=1, towards=towards)
+            flap = flap_region(
+                state,
+                n_m,
+                d,
+                seed,
+                moving_side=1,
+                towards=towards,
+                in_the_way=op not in _REVERSE_BY_NAME,
+            )
         elif scope != "all":
             return self._invalid(
                 state, Reason.BAD_TOKEN, Attribution(message=f"unknown scope {scope!r}"), t0
@@ -280,16 +312,29 @@ class Level0Sim:
             split_state, _parent_edge, parent_face = split_along_line(state, n_m, d, faces=flap)
         except ValueError as exc:
             return self._invalid(state, Reason.PRECONDITION, Attribution(message=str(exc)), t0)
-        out = fold_along_line(
-            split_state,
-            n_m,
-            d,
-            moving_side=1,
-            towards=towards,
-            scope=scope,
-            flap_mask=None if flap is None else flap[parent_face],
-            verify=self.verify,
-        )
+        flap_mask = None if flap is None else flap[parent_face]
+        if op in _REVERSE_BY_NAME:
+            out = reverse_fold(
+                split_state,
+                n_m,
+                d,
+                kind=_REVERSE_BY_NAME[op],
+                moving_side=1,
+                scope=scope,
+                flap_mask=flap_mask,
+                verify=self.verify,
+            )
+        else:
+            out = fold_along_line(
+                split_state,
+                n_m,
+                d,
+                moving_side=1,
+                towards=towards,
+                scope=scope,
+                flap_mask=flap_mask,
+                verify=self.verify,
+            )
         if not out.valid:
             return self._invalid(state, out.reason, out.attribution, t0)
         assert out.state is not None and out.hinges is not None

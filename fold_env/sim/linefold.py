@@ -36,7 +36,14 @@ from .flat import FlatGeometry
 from .reasons import Attribution, Reason
 from .state import FoldState
 
-__all__ = ["LineFoldOutcome", "fold_along_line", "line_through", "side_of_faces"]
+__all__ = [
+    "LineFoldOutcome",
+    "flap_region",
+    "fold_along_line",
+    "line_through",
+    "select_moving",
+    "side_of_faces",
+]
 
 #: Distance (relative to the CP's scale) under which a point counts as on the fold line.
 ON_LINE_RTOL = 1e-9
@@ -123,71 +130,20 @@ def fold_along_line(
 
     cp = state.cp
     n = np.asarray(n, dtype=float)
-    side, s = side_of_faces(state, n, d)
-    on_line = _edges_on_line(cp, s)
-    candidates = side == moving_side
-    if scope == "all":
-        moving = candidates.copy()
-    elif scope == "flap":
-        if flap_mask is None:
-            if seed_face is None or not candidates[seed_face]:
-                return LineFoldOutcome(
-                    False,
-                    Reason.PRECONDITION,
-                    attribution=Attribution(
-                        faces=() if seed_face is None else (int(seed_face),),
-                        message="the flap's seed face is not on the moving side",
-                    ),
-                )
-            flap_mask = flap_region(
-                state, n, d, seed_face, moving_side=moving_side, towards=towards
-            )
-        moving = candidates & np.asarray(flap_mask, dtype=bool)
-    else:
-        raise ValueError(f"unknown scope {scope!r}")
-    # A crossed face that would have to move means the CP has no crease there.
-    crossed = np.flatnonzero((side == 0) & (flap_mask if scope == "flap" else True))
-    if len(crossed):
-        return LineFoldOutcome(
-            False,
-            Reason.LINE_CUTS_FACE,
-            attribution=Attribution(
-                faces=tuple(int(f) for f in crossed),
-                message=f"the fold line crosses {len(crossed)} face(s) where the pattern has no crease",
-            ),
-        )
-    if not moving.any():
-        return LineFoldOutcome(
-            False, Reason.NOTHING_MOVES, attribution=Attribution(message="no paper on that side")
-        )
-
-    # No tearing: edges between M and the rest lie on L.
+    selected = select_moving(
+        state,
+        n,
+        d,
+        moving_side=moving_side,
+        scope=scope,
+        seed_face=seed_face,
+        flap_mask=flap_mask,
+        towards=towards,
+    )
+    if isinstance(selected, LineFoldOutcome):
+        return selected
+    moving, hinges = selected
     ef = cp.edges_faces
-    both = (ef >= 0).all(axis=1)
-    m_left = np.where(ef[:, 0] >= 0, moving[ef[:, 0]], False)
-    m_right = np.where(ef[:, 1] >= 0, moving[ef[:, 1]], False)
-    cut = both & (m_left != m_right)
-    torn = np.flatnonzero(cut & ~on_line)
-    if len(torn):
-        return LineFoldOutcome(
-            False,
-            Reason.TEAR,
-            attribution=Attribution(
-                edges=tuple(int(e) for e in torn),
-                message="moving paper is joined to fixed paper off the fold line",
-            ),
-        )
-    hinges = np.flatnonzero(cut)
-    if len(hinges) == 0:
-        return LineFoldOutcome(
-            False,
-            Reason.PRECONDITION,
-            moving=moving,
-            attribution=Attribution(
-                faces=tuple(int(f) for f in np.flatnonzero(moving)),
-                message="nothing holds the moving part: it is the whole model (use turn_over)",
-            ),
-        )
 
     # Motion: reflect M across L.
     r, t = _reflect(n, d)
@@ -202,7 +158,17 @@ def fold_along_line(
     assign[hinges[~was_folded]] = "U"
     assign[hinges[was_folded]] = "F"
     moved = state.evolve(faces_matrix=mats, faces_translation=trans)
-    problem = build_layer_problem(cp, _geometry(moved), assign)
+    try:
+        problem = build_layer_problem(cp, _geometry(moved), assign)
+    except ValueError as exc:
+        # Sliver faces (a fold line a hair off an existing crease) make the overlap
+        # arrangement degenerate: refuse the step rather than guess.
+        return LineFoldOutcome(
+            False,
+            Reason.PRECONDITION,
+            moving=moving,
+            attribution=Attribution(message=f"degenerate folded geometry: {exc}"),
+        )
 
     # Stacking: keep old relative orders, M reversed, M vs fixed by the swing direction.
     old = {
@@ -264,6 +230,102 @@ def fold_along_line(
     return LineFoldOutcome(True, Reason.OK, state=new_state, moving=moving, hinges=hinges)
 
 
+def select_moving(
+    state: FoldState,
+    n: np.ndarray,
+    d: float,
+    *,
+    moving_side: int,
+    scope: str,
+    seed_face: int | None = None,
+    flap_mask: np.ndarray | None = None,
+    towards: int = 1,
+    in_the_way: bool = True,
+) -> LineFoldOutcome | tuple[np.ndarray, np.ndarray]:
+    """Steps 1-3 of a fold along L: the moving set M and its hinge edges, or why not.
+
+    ``scope="all"`` takes every face on ``moving_side``; ``"flap"`` the faces of
+    ``flap_mask`` there (default: :func:`flap_region` of ``seed_face``, closed under
+    paper in the way of a swing ``towards`` if ``in_the_way``). Fails (a
+    :class:`LineFoldOutcome`) when L crosses a face that has to move, nothing moves,
+    moving paper is joined to fixed paper off L, or nothing holds the moving part.
+    """
+    cp = state.cp
+    n = np.asarray(n, dtype=float)
+    side, s = side_of_faces(state, n, d)
+    on_line = _edges_on_line(cp, s)
+    candidates = side == moving_side
+    if scope == "all":
+        moving = candidates.copy()
+    elif scope == "flap":
+        if flap_mask is None:
+            if seed_face is None or not candidates[seed_face]:
+                return LineFoldOutcome(
+                    False,
+                    Reason.PRECONDITION,
+                    attribution=Attribution(
+                        faces=() if seed_face is None else (int(seed_face),),
+                        message="the flap's seed face is not on the moving side",
+                    ),
+                )
+            flap_mask = flap_region(
+                state,
+                n,
+                d,
+                seed_face,
+                moving_side=moving_side,
+                towards=towards,
+                in_the_way=in_the_way,
+            )
+        moving = candidates & np.asarray(flap_mask, dtype=bool)
+    else:
+        raise ValueError(f"unknown scope {scope!r}")
+    # A crossed face that would have to move means the CP has no crease there.
+    crossed = np.flatnonzero((side == 0) & (flap_mask if scope == "flap" else True))
+    if len(crossed):
+        return LineFoldOutcome(
+            False,
+            Reason.LINE_CUTS_FACE,
+            attribution=Attribution(
+                faces=tuple(int(f) for f in crossed),
+                message=f"the fold line crosses {len(crossed)} face(s) where the pattern has no crease",
+            ),
+        )
+    if not moving.any():
+        return LineFoldOutcome(
+            False, Reason.NOTHING_MOVES, attribution=Attribution(message="no paper on that side")
+        )
+
+    # No tearing: edges between M and the rest lie on L.
+    ef = cp.edges_faces
+    both = (ef >= 0).all(axis=1)
+    m_left = np.where(ef[:, 0] >= 0, moving[ef[:, 0]], False)
+    m_right = np.where(ef[:, 1] >= 0, moving[ef[:, 1]], False)
+    cut = both & (m_left != m_right)
+    torn = np.flatnonzero(cut & ~on_line)
+    if len(torn):
+        return LineFoldOutcome(
+            False,
+            Reason.TEAR,
+            attribution=Attribution(
+                edges=tuple(int(e) for e in torn),
+                message="moving paper is joined to fixed paper off the fold line",
+            ),
+        )
+    hinges = np.flatnonzero(cut)
+    if len(hinges) == 0:
+        return LineFoldOutcome(
+            False,
+            Reason.PRECONDITION,
+            moving=moving,
+            attribution=Attribution(
+                faces=tuple(int(f) for f in np.flatnonzero(moving)),
+                message="nothing holds the moving part: it is the whole model (use turn_over)",
+            ),
+        )
+    return moving, hinges
+
+
 def _layer_assignment(state: FoldState) -> np.ndarray:
     """Assignment the layer solver sees: M/V for folded edges, F for flat ones, B outline."""
     a = np.where(state.alpha > 0, "V", np.where(state.alpha < 0, "M", "F")).astype("<U1")
@@ -280,6 +342,7 @@ def flap_region(
     *,
     moving_side: int,
     towards: int,
+    in_the_way: bool = True,
 ) -> np.ndarray:
     """The faces whose moving-side part forms the flap that holds ``seed``.
 
@@ -288,7 +351,8 @@ def flap_region(
     L is joined there. An edge on L, or on the fixed side, is where the flap is hinged
     or where it ends. The set is then closed under "paper in the way": a face whose
     moving-side part overlaps the flap's and lies on the side the flap swings towards
-    must move too, with its own flap.
+    must move too, with its own flap (skipped when ``in_the_way`` is False: a reverse
+    fold's halves swing towards each other, not towards one side).
     """
     cp = state.cp
     side, s = side_of_faces(state, n, d)
@@ -309,7 +373,7 @@ def flap_region(
 
     flap = np.zeros(cp.n_faces, dtype=bool)
     grow(seed, flap)
-    if len(state.pairs) == 0:
+    if len(state.pairs) == 0 or not in_the_way:
         return flap
     i, j = state.pairs[:, 0], state.pairs[:, 1]
     above = state.above.astype(int)

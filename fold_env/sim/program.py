@@ -4,8 +4,10 @@ Diagrams say "fold corner A onto B along the line through P and Q". A :class:`Li
 says the same with points *of the paper*: the fold line runs through the folded images of
 paper points ``through[0]`` and ``through[1]``; the paper point ``moving`` lies on the side
 that moves; a ``flap`` fold moves the flap holding paper point ``flap`` (default: the
-``moving`` point). Writing steps in paper points makes a program independent of how the
-model lies in front of the viewer, so the same program runs for every symmetric variant.
+``moving`` point). ``op`` is valley, mountain, precrease, inside_reverse, outside_reverse
+(see :mod:`fold_env.sim.reverse`), turn_over or rotate. Writing steps in paper points
+makes a program independent of how the model lies in front of the viewer, so the same
+program runs for every symmetric variant.
 
 :func:`run_line_program` replays a program from the blank square (or any start state)
 through :meth:`Level0Sim.fold_line`, stopping at the first invalid step.

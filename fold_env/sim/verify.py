@@ -96,7 +96,12 @@ def verify_state(state: FoldState, *, tol: float = 1e-7) -> VerifyReport:
     from .layers import build_layer_problem, check_orders
 
     geometry = FlatGeometry(mats, trans, state.faces_orientation, pos, 0.0, -1)
-    problem = build_layer_problem(cp, geometry, assign)
+    try:
+        problem = build_layer_problem(cp, geometry, assign)
+    except ValueError as exc:
+        return VerifyReport(
+            False, Reason.PRECONDITION, Attribution(message=f"degenerate geometry: {exc}")
+        )
     pairs = np.asarray(problem.pairs).reshape(-1, 2)
     order = (
         np.lexsort((state.pairs[:, 1], state.pairs[:, 0])) if len(state.pairs) else np.zeros(0, int)
