@@ -25,6 +25,8 @@ from fold_env.sim.program import run_line_program
 OUT = Path(__file__).resolve().parent.parent / "docs" / "img" / "ops"
 
 HALF = S("valley", ((0.5, 0), (0.5, 1)), moving=(1, 0.5))
+TRIANGLE = S("valley", ((1, 0), (0, 1)), moving=(1, 1))
+TIP = (0.95, 0.02)
 CASES = {
     "valley": ([], S("valley", ((1, 0), (0, 1)), moving=(1, 1))),
     "mountain": ([], S("mountain", ((1, 0), (0, 1)), moving=(1, 1))),
@@ -33,6 +35,14 @@ CASES = {
     "valley_flap": (
         [HALF],
         S("valley", ((0.75, 1), (1, 0.75)), moving=(1, 1), scope="flap", flap=(0.99, 0.99)),
+    ),
+    "inside_reverse": (
+        [TRIANGLE],
+        S("inside_reverse", ((0.85, 0.0), (0.85, 0.15)), moving=TIP, scope="flap", flap=TIP),
+    ),
+    "outside_reverse": (
+        [TRIANGLE],
+        S("outside_reverse", ((0.55, 0.0), (0.85, 0.15)), moving=TIP, scope="flap", flap=TIP),
     ),
     "turn_over": ([HALF], S("turn_over")),
     "rotate": ([HALF], S("rotate", angle=90)),
