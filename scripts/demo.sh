@@ -1,12 +1,16 @@
 #!/usr/bin/env bash
-# The main job: installs the project, then runs the demo on a shipped example.
-# (Until the Level-0 simulator and the agent land, the demo is `learn2fold info` and a
-# picture of the shipped crane crease pattern.)
+# The main job: installs the project (with the render extra), then shows what it does on
+# shipped data: the crane crease pattern checked for flat-foldability (with its number of
+# layer orders), and the dog face folded from a blank square, written as a multi-frame
+# FOLD episode and a GIF. (The Learn2Fold agent joins the demo when it lands.)
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
-bash scripts/setup.sh
+bash scripts/setup.sh render
 VENV="${L2F_VENV:-.venv}"
-EXAMPLE="$("$VENV/bin/python" -c 'import fold_env, pathlib; print(pathlib.Path(fold_env.__file__).parent / "data" / "crane.fold")')"
+CRANE="$("$VENV/bin/python" -c 'import fold_env, pathlib; print(pathlib.Path(fold_env.__file__).parent / "data" / "crane.fold")')"
 mkdir -p out
-"$VENV/bin/learn2fold" info "$EXAMPLE"
-"$VENV/bin/learn2fold" render-cp "$EXAMPLE" out/crane_cp.png
+"$VENV/bin/learn2fold" info "$CRANE"
+"$VENV/bin/learn2fold" check "$CRANE" --count-layer-orders --png out/crane_check.png
+"$VENV/bin/learn2fold" fold square --line-mode --program examples/programs/dog.json \
+  --out out/dog_episode.fold --gif out/dog_episode.gif
+echo "wrote out/crane_check.png, out/dog_episode.fold, out/dog_episode.gif"

@@ -19,7 +19,9 @@ How a token action picks its fold (see ``docs/ops.md``):
 
 Implemented now: valley, mountain, precrease, unfold, inside_reverse, outside_reverse
 (:mod:`fold_env.sim.reverse`), turn_over, rotate, stop. The other compound ops and
-partial angles answer ``unsupported`` (a no-op) until they land.
+partial angles answer ``unsupported`` (a no-op) in token form until they land; in line
+mode, :meth:`Level0Sim.collapse_line` changes precreased creases at once (collapse,
+squash, petal: :mod:`fold_env.sim.compound`).
 """
 
 from __future__ import annotations
@@ -232,6 +234,32 @@ class Level0Sim:
         return StepResult(state, False, reason, np.zeros(state.cp.n_edges, dtype=bool), info)
 
     # ------------------------------------------------------------------ line mode
+    def collapse_line(self, state: FoldState, creases: Any, *, hold: Any) -> StepResult:
+        """A compound fold (collapse, squash, petal) on precreased creases: ``creases`` are
+        ``(p, q, label)`` paper segments (label V, M, F or U), ``hold`` a paper point whose
+        face stays (:func:`fold_env.sim.compound.collapse`). No face is split."""
+        from .compound import collapse
+
+        t0 = time.perf_counter()
+        try:
+            specs = [
+                ((float(p[0]), float(p[1])), (float(q[0]), float(q[1])), str(z))
+                for p, q, z in creases
+            ]
+            hold_pt = (float(hold[0]), float(hold[1]))
+        except (TypeError, ValueError, IndexError):
+            return self._invalid(
+                state,
+                Reason.BAD_TOKEN,
+                Attribution(message="creases must be (p, q, label) paper segments, hold a point"),
+                t0,
+            )
+        out = collapse(state, specs, hold=hold_pt, verify=self.verify)
+        if not out.valid:
+            return self._invalid(state, out.reason, out.attribution, t0)
+        assert out.state is not None
+        return self._valid(state, out.state.evolve(t=state.t + 1), out, t0)
+
     def fold_line(
         self,
         state: FoldState,

@@ -5,7 +5,9 @@ says the same with points *of the paper*: the fold line runs through the folded 
 paper points ``through[0]`` and ``through[1]``; the paper point ``moving`` lies on the side
 that moves; a ``flap`` fold moves the flap holding paper point ``flap`` (default: the
 ``moving`` point). ``op`` is valley, mountain, precrease, inside_reverse, outside_reverse
-(see :mod:`fold_env.sim.reverse`), turn_over or rotate. Writing steps in paper points
+(see :mod:`fold_env.sim.reverse`), turn_over, rotate, or collapse (a compound fold —
+collapse, squash, petal — given by ``creases``, paper segments with their new labels, and
+a ``hold`` paper point; see :mod:`fold_env.sim.compound`). Writing steps in paper points
 makes a program independent of how the model lies in front of the viewer, so the same
 program runs for every symmetric variant.
 
@@ -52,12 +54,15 @@ class LineStep:
     flap: Point | None = None
     angle: float | None = None  # rotate only
     note: str = ""
+    #: collapse only: ``(p, q, label)`` paper segments (see :mod:`fold_env.sim.compound`)
+    creases: tuple[tuple[Point, Point, str], ...] = ()
+    hold: Point | None = None  # collapse only: a paper point whose face stays
 
     def to_dict(self) -> dict[str, object]:
         out: dict[str, object] = {"op": self.op}
-        for key in ("through", "moving", "flap", "angle", "note"):
+        for key in ("through", "moving", "flap", "angle", "note", "creases", "hold"):
             value = getattr(self, key)
-            if value not in (None, ""):
+            if value not in (None, "", ()):
                 out[key] = value
         if self.scope != "all":
             out["scope"] = self.scope
@@ -127,6 +132,16 @@ def run_line_program(
             result = sim.step(state.cp, state, "turn_over - - - -")
         elif step.op == "rotate":
             result = sim.step(state.cp, state, f"rotate - - - {step.angle:g}")
+        elif step.op == "collapse":
+            if step.hold is None or not step.creases:
+                result = sim.reject(
+                    state,
+                    Reason.PRECONDITION,
+                    Attribution(message="collapse needs 'creases' and a 'hold' point"),
+                )
+                run.results.append(result)
+                return run
+            result = sim.collapse_line(state, step.creases, hold=step.hold)
         else:
             try:
                 line = step_line(state, step)

@@ -1,0 +1,250 @@
+"""Compound folds (collapse, squash, petal) as a simultaneous change of precreased creases.
+
+Geometric definition (paper = CP frame; see ``docs/ops.md``):
+
+1. **Crease changes.** The op is a list of paper segments ``(p, q, label)``, label V, M
+   (paper sense, as the front of the sheet sees it), F (unfold) or U (folded, the sense
+   found from the stacking: a squash's spine, whose sense the flattening decides). Every CP edge lying on a
+   segment gets the label; the others keep their state. A changed edge must already be a
+   crease of the paper (ρ > 0: precreased or folded) — a compound op never makes a crease
+   where the paper has none (``precondition``, naming the edges), and a segment that holds
+   no edge is a ``precondition`` failure too.
+2. **Regions and isometries.** The new folded set (|α| = 180) cuts the sheet into regions;
+   each face's isometry is the composition of the reflections across the folded creases
+   on any path from the *held* face (the face holding the ``hold`` paper point, which
+   keeps its isometry): :func:`~fold_env.sim.flat.flat_geometry`. The geometry must close
+   — adjacent faces' isometries are equal or differ by the reflection across their shared
+   edge, and every vertex lands on one point — else ``kawasaki`` naming the worst vertex.
+   A squash (the flap's two halves each reflected across its own new crease so the spine
+   lands on the hinge) and a petal fold (the hinge triangle reflected across the hinge H,
+   each side region across its kite line and then H) are instances: their regions'
+   isometries are exactly these compositions.
+3. **Layer order.** The layer problem of the new geometry with the new labels is solved:
+   pairs of faces whose isometry did not change keep their old order (``fixed``); pairs of
+   faces moved by one common isometry prefer their old order (reversed if that isometry
+   flips); the first solution is taken. None → ``no_layer_order`` with the solver's faces.
+4. **Creases.** Changed edges get α = ±180 (V / M) or 0 (F); a U crease the sense its
+   faces' order gives it (V iff the second face lies on the first face's front side, the
+   simple fold's rule); ρ is kept (already 1).
+
+The op changes nothing when it fails (typed :class:`~fold_env.sim.reasons.Reason`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from .flat import flat_geometry
+from .linefold import LineFoldOutcome, _geometry, _layer_assignment
+from .reasons import Attribution, Reason
+from .state import FoldState
+
+__all__ = ["LABELS", "collapse", "edges_on_segment"]
+
+#: Labels a crease change can take.
+LABELS = ("V", "M", "F", "U")
+
+Segment = tuple[Sequence[float], Sequence[float], str]
+
+
+def edges_on_segment(state: FoldState, p: Sequence[float], q: Sequence[float]) -> np.ndarray:
+    """Ids of the CP edges (paper coordinates) lying on the paper segment p–q."""
+    cp = state.cp
+    tol = 1e-9 * cp.scale
+    p_, q_ = np.asarray(p, float), np.asarray(q, float)
+    v = q_ - p_
+    length = float(np.hypot(*v))
+    if length <= tol:
+        return np.zeros(0, dtype=np.int64)
+    u = v / length
+    nrm = np.array([-u[1], u[0]])
+    ends = cp.vertices_coords[cp.edges_vertices]  # (E, 2, 2)
+    off = np.abs((ends - p_) @ nrm)
+    along = (ends - p_) @ u
+    on = (
+        (off <= tol).all(axis=1) & (along >= -tol).all(axis=1) & (along <= length + tol).all(axis=1)
+    )
+    return np.flatnonzero(on & ~cp.edges_is_boundary)
+
+
+def collapse(
+    state: FoldState,
+    creases: Sequence[Segment],
+    *,
+    hold: Sequence[float],
+    verify: bool = True,
+) -> LineFoldOutcome:
+    """Change the listed precreased creases at once (see the module docstring).
+
+    ``creases``: ``(p, q, label)`` paper segments; ``hold``: a paper point whose face keeps
+    its place. Returns a :class:`~fold_env.sim.linefold.LineFoldOutcome` (``hinges``: the
+    changed edges; ``moving``: the faces whose isometry changed)."""
+    from shapely import contains_xy
+    from shapely.geometry import Polygon
+
+    from .layers import LayerSolver, build_layer_problem, check_orders
+
+    cp = state.cp
+    target = state.alpha.copy()
+    changed: list[int] = []
+    for p, q, label in creases:
+        if label not in LABELS:
+            return _fail(Reason.BAD_TOKEN, message=f"unknown crease label {label!r}")
+        on = edges_on_segment(state, p, q)
+        if len(on) == 0:
+            return _fail(
+                Reason.PRECONDITION,
+                message=f"no crease of the pattern lies on the segment {tuple(p)}–{tuple(q)}",
+            )
+        target[on] = {"V": 180.0, "M": -180.0, "F": 0.0, "U": np.nan}[label]
+        changed.extend(int(e) for e in on)
+    edges = np.unique(np.asarray(changed, dtype=np.int64))
+    raw = edges[state.rho[edges] <= 0]
+    if len(raw):
+        return _fail(
+            Reason.PRECONDITION,
+            edges=tuple(int(e) for e in raw),
+            message="a compound fold changes only precreased creases: these edges are not creased",
+        )
+    free = edges[np.isnan(target[edges])]  # folded, sense from the stacking
+    edges = edges[np.isnan(target[edges]) | (target[edges] != state.alpha[edges])]
+    if len(edges) == 0:
+        return _fail(Reason.NOTHING_MOVES, message="every listed crease already has its label")
+
+    held = [
+        f
+        for f, cyc in enumerate(cp.faces_vertices)
+        if contains_xy(Polygon(cp.vertices_coords[list(cyc)]), *np.asarray(hold, float))
+    ]
+    if not held:
+        return _fail(
+            Reason.PRECONDITION,
+            message=f"the hold point {tuple(hold)} is inside no face (off the paper or on a crease)",
+        )
+    root = held[0]
+
+    # 2. regions and isometries, re-anchored so the held face stays.
+    geo = flat_geometry(cp, np.isnan(target) | (np.abs(target) >= 180.0 - 1e-9), root_face=root)
+    if geo.closure_error > 1e-7:
+        return _fail(
+            Reason.KAWASAKI,
+            vertices=(int(geo.worst_vertex),),
+            message="the new creases do not close: a vertex lands on two points "
+            f"(error {geo.closure_error:.2e})",
+        )
+    # Each folded crease must reflect its faces onto each other, each flat one keep them
+    # together (the vertex test alone misses a crease that ends inside the paper).
+    ef = cp.edges_faces
+    inner = np.flatnonzero((ef >= 0).all(axis=1))
+    fa, fb = ef[inner, 0], ef[inner, 1]
+    together = (np.abs(geo.faces_matrix[fa] - geo.faces_matrix[fb]).max(axis=(1, 2)) <= 1e-9) & (
+        np.abs(geo.faces_translation[fa] - geo.faces_translation[fb]).max(axis=1) <= 1e-9 * cp.scale
+    )
+    folded_now = np.isnan(target[inner]) | (np.abs(target[inner]) >= 180.0 - 1e-9)
+    broken = inner[together == folded_now]
+    if len(broken):
+        ends = cp.edges_vertices[broken].ravel()
+        return _fail(
+            Reason.KAWASAKI,
+            edges=tuple(int(e) for e in broken),
+            vertices=tuple(sorted({int(v) for v in ends if not cp.vertices_is_boundary[v]})),
+            message="the new creases do not close: a crease ends inside the paper or its "
+            "faces do not fold onto each other",
+        )
+    a0, t0 = state.faces_matrix[root], state.faces_translation[root]
+    mats = np.einsum("ij,fjk->fik", a0, geo.faces_matrix)
+    trans = geo.faces_translation @ a0.T + t0
+    tol = 1e-9 * cp.scale
+    same = (np.abs(mats - state.faces_matrix).max(axis=(1, 2)) <= 1e-9) & (
+        np.abs(trans - state.faces_translation).max(axis=1) <= tol
+    )
+    moving = ~same
+    moved = state.evolve(faces_matrix=mats, faces_translation=trans)
+
+    # 3. layer order.
+    alpha = np.nan_to_num(target, nan=180.0)
+    assign = _layer_assignment(moved.evolve(alpha=alpha.copy()))
+    assign[free] = "U"
+    try:
+        problem = build_layer_problem(cp, _geometry(moved), assign)
+    except ValueError as exc:
+        return _fail(Reason.PRECONDITION, message=f"degenerate folded geometry: {exc}")
+    old = {
+        (int(i), int(j)): int(a)
+        for (i, j), a in zip(state.pairs.tolist(), state.above.tolist(), strict=True)
+    }
+    pairs = np.asarray(problem.pairs, dtype=np.int64).reshape(-1, 2)
+    # The motion of each face: T_f = new ∘ old⁻¹ (orthogonal part's sign is what matters).
+    det = np.sign(np.linalg.det(mats) * np.linalg.det(state.faces_matrix))
+    motion_a = np.einsum("fij,fkj->fik", mats, state.faces_matrix)  # A_new A_oldᵀ
+    motion_t = trans - np.einsum("fij,fj->fi", motion_a, state.faces_translation)
+    fixed: dict[tuple[int, int], int] = {}
+    prefer: dict[tuple[int, int], int] = {}
+    for i, j in pairs.tolist():
+        before = old.get((i, j), 0)
+        if before == 0:
+            continue
+        if same[i] and same[j]:
+            fixed[(i, j)] = before
+        elif (
+            np.abs(motion_a[i] - motion_a[j]).max() <= 1e-9
+            and np.abs(motion_t[i] - motion_t[j]).max() <= tol
+        ):
+            prefer[(i, j)] = before * int(det[i])
+    result = LayerSolver(problem).solve(count_limit=1, fixed=fixed, prefer=prefer)
+    if not (result.satisfiable and result.orders is not None):
+        return _fail(
+            Reason.NO_LAYER_ORDER,
+            faces=tuple(int(f) for f in result.faces),
+            edges=tuple(int(e) for e in result.edges),
+            message=f"the collapsed paper has no layer order ({result.reason})",
+            moving=moving,
+        )
+    above = result.orders.astype(np.int8)
+    # Free creases: V iff the second face lies on the first face's front side.
+    order = {
+        (int(i), int(j)): int(a) for (i, j), a in zip(pairs.tolist(), above.tolist(), strict=True)
+    }
+    for e in free.tolist():
+        p_, q_ = int(ef[e, 0]), int(ef[e, 1])
+        key = (min(p_, q_), max(p_, q_))
+        if key not in order:  # a folded crease whose faces do not overlap: degenerate
+            return _fail(
+                Reason.PRECONDITION,
+                edges=(int(e),),
+                faces=key,
+                message="a crease to fold does not fold its faces onto each other",
+                moving=moving,
+            )
+        q_above = -order[key] if p_ < q_ else order[key]
+        alpha[e] = 180.0 if q_above * moved.faces_orientation[p_] > 0 else -180.0
+    if verify:
+        bad = check_orders(problem, above)
+        if bad:
+            return _fail(
+                Reason.NO_LAYER_ORDER,
+                faces=tuple(sorted({int(f) for v in bad for f in v.faces})),
+                message=f"internal: the solver's order breaks a constraint ({bad[0].kind})",
+                moving=moving,
+            )
+    new_state = moved.evolve(alpha=alpha, pairs=pairs, above=above)
+    return LineFoldOutcome(True, Reason.OK, state=new_state, moving=moving, hinges=edges)
+
+
+def _fail(
+    reason: Reason,
+    *,
+    message: str,
+    vertices: tuple[int, ...] = (),
+    edges: tuple[int, ...] = (),
+    faces: tuple[int, ...] = (),
+    moving: np.ndarray | None = None,
+) -> LineFoldOutcome:
+    return LineFoldOutcome(
+        False,
+        reason,
+        moving=moving,
+        attribution=Attribution(vertices=vertices, edges=edges, faces=faces, message=message),
+    )

@@ -1,0 +1,335 @@
+"""Compound folds (collapse, squash, petal) on precreased creases: canonical cases, the bird
+base from the blank square, the whole crane from the blank square, and invalid cases.
+
+The bird base is the ``models.md`` C1 construction in line mode: precrease both diagonals
+and both midlines, collapse to the preliminary base, kite-fold the front flap's lower edges
+to the centre and fold the top triangle down (precreases), petal fold the front; turn over;
+the same at the back. Its crease pattern must equal ``bird_base.fold`` crease for crease
+(M/V/F), every intermediate state passing ``verify_state``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from shapely import contains_xy
+from shapely.geometry import Polygon
+from test_linefold import REFERENCE, final_cp, same_crease_pattern
+from test_reverse import T16, bird_base_state, edge_between, face_at
+
+from fold_env.cp import load
+from fold_env.sim.layers import LayerSolver, build_layer_problem
+from fold_env.sim.level0 import Level0Sim
+from fold_env.sim.linefold import _geometry, _layer_assignment
+from fold_env.sim.program import LineStep as S
+from fold_env.sim.program import folded_image, run_line_program
+from fold_env.sim.reasons import Reason
+from fold_env.sim.state import FoldState
+from fold_env.sim.verify import verify_state
+
+R2 = float(np.sqrt(2))
+C = (0.5, 0.5)
+# Midline points at distance 1 − √2/2 from the centre, and the hinge's diagonal points.
+W, SOUTH = (R2 / 2 - 0.5, 0.5), (0.5, R2 / 2 - 0.5)
+E, N = (1.5 - R2 / 2, 0.5), (0.5, 1.5 - R2 / 2)
+SW, NE = (R2 / 4, R2 / 4), (1 - R2 / 4, 1 - R2 / 4)
+
+PRECREASES = [
+    S("precrease", ((0, 0), (1, 1)), moving=(1, 0)),
+    S("precrease", ((0, 1), (1, 0)), moving=(1, 1)),
+    S("precrease", ((0, 0.5), (1, 0.5)), moving=(0.5, 1)),
+    S("precrease", ((0.5, 0), (0.5, 1)), moving=(1, 0.5)),
+]
+# The preliminary base (models.md §1b): V the diagonal (0,1)–(1,0), M both midlines, the
+# diagonal (0,0)–(1,1) stays flat; the quadrant at (0,0) stays in place, in front.
+PRELIMINARY = S(
+    "collapse",
+    creases=(((0, 1), (1, 0), "V"), ((0, 0.5), (1, 0.5), "M"), ((0.5, 0), (0.5, 1), "M")),
+    hold=(0.3, 0.1),
+)
+FRONT_PREP = [
+    # Kite folds of the front flap's lower edges to the centre line, then the top triangle.
+    S("precrease", ((0, 0), W), moving=(0.02, 0.3), scope="flap", flap=(0.02, 0.3)),
+    S("precrease", ((0, 0), SOUTH), moving=(0.3, 0.02), scope="flap", flap=(0.3, 0.02)),
+    S("precrease", (W, SOUTH), moving=(0.45, 0.4), scope="flap", flap=(0.45, 0.4)),
+]
+
+
+def petal(
+    tip: tuple[float, float],
+    a: tuple[float, float],
+    b: tuple[float, float],
+    mid: tuple[float, float],
+    hold: tuple[float, float],
+) -> S:
+    """Petal fold of the flap whose tip is paper corner ``tip``: its kite creases tip→a,
+    tip→b and their mirror copies in the layers behind (from the neighbouring corners)
+    fold M, the hinge a–mid–b folds V, the outer midline pieces (edge→a, edge→b) unfold."""
+    ta, tb = (tip[0], 1 - tip[1]), (1 - tip[0], tip[1])  # the corners beside the tip
+    ea, eb = (tip[0], 0.5), (0.5, tip[1])  # the midlines' ends on the tip's edges
+    return S(
+        "collapse",
+        creases=(
+            (tip, a, "M"),
+            (ta, a, "M"),
+            (tip, b, "M"),
+            (tb, b, "M"),
+            (a, mid, "V"),
+            (mid, b, "V"),
+            (ea, a, "F"),
+            (eb, b, "F"),
+        ),
+        hold=hold,
+    )
+
+
+FRONT_PETAL = petal((0, 0), W, SOUTH, SW, hold=(0.9, 0.8))
+BACK_PREP = [
+    S("precrease", ((1, 1), E), moving=(0.98, 0.7), scope="flap", flap=(0.98, 0.7)),
+    S("precrease", ((1, 1), N), moving=(0.7, 0.98), scope="flap", flap=(0.7, 0.98)),
+]
+BACK_PETAL = petal((1, 1), E, N, NE, hold=(0.3, 0.1))
+BIRD_BASE = [
+    *PRECREASES,
+    PRELIMINARY,
+    *FRONT_PREP,
+    FRONT_PETAL,
+    S("turn_over"),
+    *BACK_PREP,  # the back's hinge was precreased with the front's top triangle
+    BACK_PETAL,
+]
+
+
+def checked(program: list[S], start: FoldState | None = None):  # type: ignore[no-untyped-def]
+    run = run_line_program(program, start=start)
+    assert run.valid, (run.failed_step, run.results[run.failed_step].info)
+    for state in run.states:
+        report = verify_state(state)
+        assert report.valid, report
+    return run
+
+
+def layer_count(state: FoldState) -> int:
+    problem = build_layer_problem(state.cp, _geometry(state), _layer_assignment(state))
+    return LayerSolver(problem).solve(count_limit=None).count
+
+
+# ----------------------------------------------------------------------------- collapse
+def test_collapse_to_the_preliminary_base() -> None:
+    s = checked([*PRECREASES, PRELIMINARY]).final
+    cp = s.cp
+    assert cp.n_faces == 8
+    assert s.z[edge_between(cp, (0, 1), C)] == "V" and s.z[edge_between(cp, C, (1, 0))] == "V"
+    for end in [(0, 0.5), (1, 0.5), (0.5, 0), (0.5, 1)]:
+        assert s.z[edge_between(cp, C, end)] == "M"
+    assert s.z[edge_between(cp, (0, 0), C)] == "F" and s.z[edge_between(cp, C, (1, 1))] == "F"
+    # The held quadrant stays; every corner lands on (0, 0), the centre stays.
+    assert np.allclose(folded_image(s, (0.3, 0.1)), (0.3, 0.1))
+    for corner in [(0, 0), (1, 0), (1, 1), (0, 1)]:
+        assert np.allclose(folded_image(s, corner), (0, 0))
+    assert np.allclose(folded_image(s, C), C)
+    # Four layers, the held quadrant in front (towards the viewer), the opposite one behind.
+    front, back = face_at(cp, (0.3, 0.1)), face_at(cp, (0.9, 0.7))
+    assert s.order_of(front, back) == 1
+    others = [face_at(cp, p) for p in [(0.9, 0.3), (0.7, 0.1), (0.1, 0.7), (0.3, 0.9)]]
+    covering = [f for f in others if s.order_of(front, f) != 0]
+    assert all(s.order_of(front, f) == 1 and s.order_of(f, back) == 1 for f in covering)
+    assert layer_count(s) == 1  # the preliminary base is unique
+
+
+def test_collapse_changes_only_the_listed_creases() -> None:
+    run = checked([*PRECREASES, PRELIMINARY])
+    before, after = run.states[-2], run.final
+    mask = run.results[-1].mask
+    assert np.array_equal(mask, before.alpha != after.alpha)
+    assert (after.rho == before.rho).all()  # precreased already
+    assert sorted(after.z[mask].tolist()) == ["M"] * 4 + ["V"] * 2
+
+
+def test_collapse_with_free_senses_finds_a_valid_flat_state() -> None:
+    # Label U: fold, the sense from the stacking. Nothing is held in place from before
+    # (the flat sheet has no layers), so the first of the several flat states of this
+    # geometry comes out: the preliminary base's positions, its own M/V senses or others.
+    free = S(
+        "collapse",
+        creases=(((0, 1), (1, 0), "U"), ((0, 0.5), (1, 0.5), "U"), ((0.5, 0), (0.5, 1), "U")),
+        hold=(0.3, 0.1),
+    )
+    s = checked([*PRECREASES, free]).final
+    base = checked([*PRECREASES, PRELIMINARY]).final
+    assert np.array_equal(s.faces_matrix, base.faces_matrix)
+    folded = base.alpha != 0
+    assert (np.abs(s.alpha[folded]) == 180).all() and (s.alpha[~folded] == 0).all()
+
+
+# ----------------------------------------------------------------------------- petal
+def test_petal_fold_of_the_preliminary_base() -> None:
+    run = checked([*PRECREASES, PRELIMINARY, *FRONT_PREP, FRONT_PETAL])
+    before, s = run.states[-2], run.final
+    cp = s.cp
+    for tip, a in [((0, 0), W), ((0, 1), W), ((0, 0), SOUTH), ((1, 0), SOUTH)]:
+        assert s.z[edge_between(cp, tip, a)] == "M"  # kite creases
+    assert s.z[edge_between(cp, W, SW)] == "V" and s.z[edge_between(cp, SW, SOUTH)] == "V"
+    assert s.z[edge_between(cp, (0, 0.5), W)] == "F" and s.z[edge_between(cp, W, C)] == "M"
+    # The petal tip swings up: corner (0,0)'s image is reflected across the hinge H.
+    h_a, h_b = folded_image(before, W), folded_image(before, SOUTH)
+    u = (h_b - h_a) / np.hypot(*(h_b - h_a))
+    p = folded_image(before, (0.1, 0.1)) - h_a
+    mirrored = h_a + 2 * (p @ u) * u - p
+    assert np.allclose(folded_image(s, (0.1, 0.1)), mirrored)
+    # The lifted flap turned over the hinge (it now shows its back, orientation −1); the
+    # folded-in sides lie on that back, i.e. under the flap in the flap's own frame and
+    # towards the viewer in the model frame: their raw edges meet on the petal's centre
+    # line, as in every diagram (and the layer order is the only one).
+    centre = np.array([np.mean(cp.vertices_coords[list(c)], axis=0) for c in cp.faces_vertices])
+    petal_quad = Polygon([(0, 0), SOUTH, SW, W])
+    sides = [
+        Polygon(t)
+        for t in [
+            ((0, 0), (0.5, 0), SOUTH),
+            ((0, 0), (0, 0.5), W),
+            ((1, 0), (0.5, 0), SOUTH),
+            ((0, 1), (0, 0.5), W),
+        ]
+    ]
+    lifted = [f for f, p in enumerate(centre) if contains_xy(petal_quad, *p)]
+    folded_in = [f for f, p in enumerate(centre) if any(contains_xy(t, *p) for t in sides)]
+    assert len(lifted) == 2 and len(folded_in) == 4
+    orders = [s.order_of(f, g) for f in lifted for g in folded_in]
+    assert -1 in orders and 1 not in orders
+    assert all(s.faces_orientation[f] == -1 for f in lifted)
+    assert all(s.faces_orientation[g] == 1 for g in folded_in)
+    assert layer_count(s) == 1
+
+
+# ----------------------------------------------------------------------------- bird base
+def test_bird_base_from_the_blank_square() -> None:
+    run = checked(BIRD_BASE)
+    s = run.final
+    ref = load(REFERENCE / "bird_base.fold")
+    assert s.cp.n_faces == ref.n_faces == 24
+    assert same_crease_pattern(final_cp(s), ref)
+    assert layer_count(s) == 1
+    # The same folded state as the reference's own (its unique layer order), up to a
+    # rigid motion of the whole model (and the viewer's side).
+    r = bird_base_state()
+    f_s, f_r = face_at(s.cp, (0.3, 0.05)), face_at(r.cp, (0.3, 0.05))
+    g = r.faces_matrix[f_r] @ s.faces_matrix[f_s].T
+    assert np.linalg.det(g) == pytest.approx(1.0)
+
+
+def test_crane_from_the_blank_square() -> None:
+    crane = load(REFERENCE / "crane.fold")
+    q = float(np.sqrt(2 + R2) / 4)
+    k = int(np.argmin(np.hypot(*(crane.vertices_coords - (0.885299025, 0.114700975)).T)))
+    hx, hy = crane.vertices_coords[k]
+    # The crane steps of test_reverse.py (from the reference bird base, seen from the
+    # front): the bird base above was last seen from the back, so turn it over first.
+    steps = [
+        S("turn_over"),
+        S("valley", ((1, 0), (0.9, 0.1 * T16)), moving=(0.7, 0.1), scope="flap", flap=(0.7, 0.1)),
+        S("valley", ((0, 1), (0.1 * T16, 0.9)), moving=(0.1, 0.7), scope="flap", flap=(0.1, 0.7)),
+        S(
+            "mountain",
+            ((0, 1), (0.1, 1 - 0.1 * T16)),
+            moving=(0.3, 0.9),
+            scope="flap",
+            flap=(0.3, 0.9),
+        ),
+        S(
+            "mountain",
+            ((1, 0), (1 - 0.1 * T16, 0.1)),
+            moving=(0.9, 0.3),
+            scope="flap",
+            flap=(0.9, 0.3),
+        ),
+        S(
+            "inside_reverse",
+            ((0.5, 0), (1 - q, T16 * q)),
+            moving=(0.97, 0.015),
+            scope="flap",
+            flap=(0.97, 0.015),
+        ),
+        S(
+            "inside_reverse",
+            ((0.5, 1), (q, 1 - T16 * q)),
+            moving=(0.015, 0.97),
+            scope="flap",
+            flap=(0.015, 0.97),
+        ),
+        S(
+            "inside_reverse",
+            ((hx, hy), (hx, hy - 0.02)),
+            moving=(0.99, 0.005),
+            scope="flap",
+            flap=(0.99, 0.005),
+        ),
+    ]
+    run = checked([*BIRD_BASE, *steps])
+    assert run.final.cp.n_faces == crane.n_faces == 72
+    folded = final_cp(run.final)
+    assert same_crease_pattern(folded, crane)
+    # Its M/V assignment has Flat-Folder's 5 layer orders; the one the simulator reached
+    # is one of them (every state above passed verify_state).
+    from fold_env.sim.layers import solve_layers
+
+    assert solve_layers(folded, count_limit=None).count == 5
+
+
+# ----------------------------------------------------------------------------- invalid
+@pytest.fixture(scope="module")
+def precreased() -> FoldState:
+    return checked(PRECREASES).final
+
+
+def collapse_result(state: FoldState, creases: tuple, hold=(0.3, 0.1)):  # type: ignore[no-untyped-def]
+    r = Level0Sim().collapse_line(state, creases, hold=hold)
+    assert not r.valid and r.next_state is state and not r.mask.any()
+    return r
+
+
+def test_collapse_on_a_crease_the_paper_does_not_have(precreased: FoldState) -> None:
+    # The quarter line x = 1/4 is not on the paper at all; the blank square has no creases.
+    r = collapse_result(precreased, (((0.25, 0), (0.25, 1), "V"),))
+    assert r.reason is Reason.PRECONDITION and "no crease" in r.info["attribution"]["message"]
+    blank = FoldState.initial(precreased.cp)  # same CP, nothing creased yet
+    r = collapse_result(blank, (((0, 1), (1, 0), "V"),))
+    assert r.reason is Reason.PRECONDITION and r.info["attribution"]["edges"]
+
+
+def test_collapse_that_does_not_close(precreased: FoldState) -> None:
+    # Folding only one half-midline: the sheet would have to tear at the centre.
+    r = collapse_result(precreased, ((C, (0.5, 1), "M"),))
+    assert r.reason is Reason.KAWASAKI and r.info["attribution"]["vertices"]
+
+
+def test_collapse_with_no_layer_order(precreased: FoldState) -> None:
+    # Both diagonals V and both midlines M: Kawasaki holds at the centre, Maekawa does not
+    # (4 M, 4 V), so no stacking exists (the "wrong preliminary base" of models.md §1b).
+    creases = (
+        ((0, 0), (1, 1), "V"),
+        ((0, 1), (1, 0), "V"),
+        ((0, 0.5), (1, 0.5), "M"),
+        ((0.5, 0), (0.5, 1), "M"),
+    )
+    r = collapse_result(precreased, creases)
+    assert r.reason is Reason.NO_LAYER_ORDER and r.info["attribution"]["faces"]
+
+
+def test_collapse_bad_arguments(precreased: FoldState) -> None:
+    assert collapse_result(precreased, (((0, 1), (1, 0), "X"),)).reason is Reason.BAD_TOKEN
+    assert collapse_result(precreased, "nonsense").reason is Reason.BAD_TOKEN
+    r = collapse_result(precreased, (((0, 1), (1, 0), "V"),), hold=(2, 2))
+    assert r.reason is Reason.PRECONDITION and "hold" in r.info["attribution"]["message"]
+    r = collapse_result(precreased, (((0, 1), (1, 0), "F"),))
+    assert r.reason is Reason.NOTHING_MOVES
+    run = run_line_program([*PRECREASES, S("collapse", hold=(0.3, 0.1))])
+    assert not run.valid and run.results[-1].reason is Reason.PRECONDITION
+
+
+@pytest.mark.parametrize("op", ["squash", "petal"])
+def test_token_form_is_still_unsupported(op: str) -> None:
+    ref = load(REFERENCE / "bird_base.fold")
+    s0 = FoldState.initial(ref)
+    r = Level0Sim().step(ref, s0, f"{op} e8 left flap -")
+    assert not r.valid and r.reason is Reason.UNSUPPORTED and r.next_state is s0
