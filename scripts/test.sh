@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
-# The test command: installs what the tests need, then lint + format check + pytest.
+# The test command: installs what the tests need (dev + render extras), then lint, format
+# check and pytest.
 #   bash scripts/test.sh [PYTEST ARGS]
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
-bash scripts/setup.sh dev
+bash scripts/setup.sh dev,render
 VENV="${L2F_VENV:-.venv}"
 "$VENV/bin/ruff" check .
 "$VENV/bin/ruff" format --check .
