@@ -117,6 +117,45 @@ def main(argv: list[str] | None = None) -> int:
         f"| 10x10 grid + diagonals, flat, fold in half | {g10.n_faces} | `valley` | {ms:.3f} |"
     )
 
+    # Compound and reverse folds (line mode: the step includes splitting the flap).
+    from fold_env.sim.program import LineStep as S
+    from fold_env.sim.program import run_line_program, step_line
+
+    pre = run_line_program(
+        [
+            S("precrease", ((0, 0), (1, 1)), moving=(1, 0)),
+            S("precrease", ((0, 1), (1, 0)), moving=(1, 1)),
+            S("precrease", ((0, 0.5), (1, 0.5)), moving=(0.5, 1)),
+            S("precrease", ((0.5, 0), (0.5, 1)), moving=(1, 0.5)),
+        ]
+    ).final
+    creases = (((0, 1), (1, 0), "V"), ((0, 0.5), (1, 0.5), "M"), ((0.5, 0), (0.5, 1), "M"))
+    assert sim.collapse_line(pre, creases, hold=(0.3, 0.1)).valid
+    ms = median_ms(lambda: sim.collapse_line(pre, creases, hold=(0.3, 0.1)), args.repeat)
+    lines.append(
+        f"| precreased square, collapse to the preliminary base | {pre.cp.n_faces} | `collapse` | {ms:.3f} |"
+    )
+    tri = run_line_program([S("valley", ((1, 0), (0, 1)), moving=(1, 1))]).final
+    rev = S(
+        "inside_reverse",
+        ((0.85, 0.0), (0.85, 0.15)),
+        moving=(0.95, 0.02),
+        scope="flap",
+        flap=(0.95, 0.02),
+    )
+    line = step_line(tri, rev)
+
+    def reverse_step():
+        return sim.fold_line(
+            tri, line, op="inside_reverse", scope="flap", flap_paper_point=(0.95, 0.02)
+        )
+
+    assert reverse_step().valid
+    ms = median_ms(reverse_step, args.repeat)
+    lines.append(
+        f"| diagonal triangle, inside reverse of a corner (line mode) | {tri.cp.n_faces} | `inside_reverse` | {ms:.3f} |"
+    )
+
     lines += ["", "### Growth with size: second fold in half of an n x n grid (median ms)", ""]
     lines += ["| n | faces | overlapping pairs after | step ms |", "|---|---|---|---|"]
     for n in (2, 4, 6, 8, 10, 12):
@@ -142,10 +181,11 @@ def main(argv: list[str] | None = None) -> int:
             text,
             command="python benchmarks/level0.py --write",
             notes="Targets (Level-0 issue): a simple fold on a crane-size flat state <= 0.2 ms "
-            "median; a verified compound fold <= 2 ms. **Not met**: every step rebuilds the "
-            "overlap arrangement and the layer constraints of the whole state (about 75% of "
-            "the time), so even an 8-face step costs ~3 ms. Incremental maintenance (only the "
-            "moving faces' overlaps) is the planned fix.",
+            "median; a verified compound fold <= 2 ms. **Neither is met** (see the tables): "
+            "every step rebuilds the overlap arrangement and the layer constraints of the "
+            "whole state, which is most of its time even on 8 faces; reverse folds in line "
+            "mode also re-planarize the split flap. Incremental maintenance (only the moving "
+            "faces' overlaps and constraints) is the planned fix.",
         )
     return 0
 
