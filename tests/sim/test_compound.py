@@ -15,7 +15,7 @@ import pytest
 from shapely import contains_xy
 from shapely.geometry import Polygon
 from test_linefold import REFERENCE, final_cp, same_crease_pattern
-from test_reverse import T16, bird_base_state, edge_between, face_at
+from test_reverse import bird_base_state, crane_steps, edge_between, face_at
 
 from fold_env.cp import load
 from fold_env.sim.layers import LayerSolver, build_layer_problem
@@ -220,51 +220,9 @@ def test_bird_base_from_the_blank_square() -> None:
 
 def test_crane_from_the_blank_square() -> None:
     crane = load(REFERENCE / "crane.fold")
-    q = float(np.sqrt(2 + R2) / 4)
-    k = int(np.argmin(np.hypot(*(crane.vertices_coords - (0.885299025, 0.114700975)).T)))
-    hx, hy = crane.vertices_coords[k]
-    # The crane steps of test_reverse.py (from the reference bird base, seen from the
-    # front): the bird base above was last seen from the back, so turn it over first.
-    steps = [
-        S("turn_over"),
-        S("valley", ((1, 0), (0.9, 0.1 * T16)), moving=(0.7, 0.1), scope="flap", flap=(0.7, 0.1)),
-        S("valley", ((0, 1), (0.1 * T16, 0.9)), moving=(0.1, 0.7), scope="flap", flap=(0.1, 0.7)),
-        S(
-            "mountain",
-            ((0, 1), (0.1, 1 - 0.1 * T16)),
-            moving=(0.3, 0.9),
-            scope="flap",
-            flap=(0.3, 0.9),
-        ),
-        S(
-            "mountain",
-            ((1, 0), (1 - 0.1 * T16, 0.1)),
-            moving=(0.9, 0.3),
-            scope="flap",
-            flap=(0.9, 0.3),
-        ),
-        S(
-            "inside_reverse",
-            ((0.5, 0), (1 - q, T16 * q)),
-            moving=(0.97, 0.015),
-            scope="flap",
-            flap=(0.97, 0.015),
-        ),
-        S(
-            "inside_reverse",
-            ((0.5, 1), (q, 1 - T16 * q)),
-            moving=(0.015, 0.97),
-            scope="flap",
-            flap=(0.015, 0.97),
-        ),
-        S(
-            "inside_reverse",
-            ((hx, hy), (hx, hy - 0.02)),
-            moving=(0.99, 0.005),
-            scope="flap",
-            flap=(0.99, 0.005),
-        ),
-    ]
+    # The crane steps of test_reverse.py start from the bird base seen from the front; the
+    # bird base above was last seen from the back, so turn it over first.
+    steps = [S("turn_over"), *crane_steps()]
     run = checked([*BIRD_BASE, *steps])
     assert run.final.cp.n_faces == crane.n_faces == 72
     folded = final_cp(run.final)

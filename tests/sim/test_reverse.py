@@ -293,13 +293,14 @@ def bird_base_state() -> FoldState:
     )
 
 
-def test_crane_from_the_bird_base() -> None:
+def crane_steps() -> list[S]:
+    """The crane from the bird base (models.md C1 steps 1-9), bird base seen from the front."""
     crane = load(REFERENCE / "crane.fold")
     q = float(np.sqrt(2 + R2) / 4)
     # The head's spine point (≈ (0.8853, 0.1147)) as the reference stores it.
     k = int(np.argmin(np.hypot(*(crane.vertices_coords - (0.885299025, 0.114700975)).T)))
     hx, hy = crane.vertices_coords[k]
-    program = [
+    return [
         # Narrow both legs, front layers then back ones (from each leg tip at 11.25°).
         S("valley", ((1, 0), (0.9, 0.1 * T16)), moving=(0.7, 0.1), scope="flap", flap=(0.7, 0.1)),
         S("valley", ((0, 1), (0.1 * T16, 0.9)), moving=(0.1, 0.7), scope="flap", flap=(0.1, 0.7)),
@@ -341,6 +342,11 @@ def test_crane_from_the_bird_base() -> None:
             flap=(0.99, 0.005),
         ),
     ]
+
+
+def test_crane_from_the_bird_base() -> None:
+    crane = load(REFERENCE / "crane.fold")
+    program = crane_steps()
     run = run_line_program(program, start=bird_base_state())
     assert run.valid, (run.failed_step, run.results[run.failed_step].info)
     for state in run.states:
