@@ -186,13 +186,7 @@ class Level0Sim:
                 ),
                 t0,
             )
-        if act.op is Op.PRECREASE:
-            rho = state.rho.copy()
-            rho[out.hinges] = 1.0
-            nxt = state.evolve(rho=rho, t=state.t + 1)
-        else:
-            nxt = out.state.evolve(t=state.t + 1)
-        return self._valid(state, nxt, out, t0)
+        return self._valid(state, _next_state(state, state, out, act.op is Op.PRECREASE), out, t0)
 
     # ------------------------------------------------------------------ results
     def _valid(
@@ -366,13 +360,20 @@ class Level0Sim:
         if not out.valid:
             return self._invalid(state, out.reason, out.attribution, t0)
         assert out.state is not None and out.hinges is not None
-        if op == "precrease":
-            rho = split_state.rho.copy()
-            rho[out.hinges] = 1.0
-            nxt = split_state.evolve(rho=rho, t=state.t + 1)
-        else:
-            nxt = out.state.evolve(t=state.t + 1)
-        return self._valid(state, nxt, out, t0)
+        return self._valid(state, _next_state(state, split_state, out, op == "precrease"), out, t0)
+
+
+def _next_state(
+    state: FoldState, base: FoldState, out: LineFoldOutcome, precrease: bool
+) -> FoldState:
+    """The step's result: the folded state, or for a precrease the unmoved ``base`` (the
+    state, split in line mode) with the hinge creases remembered (ρ = 1)."""
+    assert out.state is not None and out.hinges is not None
+    if precrease:
+        rho = base.rho.copy()
+        rho[out.hinges] = 1.0
+        return base.evolve(rho=rho, t=state.t + 1)
+    return out.state.evolve(t=state.t + 1)
 
 
 def _as_action(action: Any, n_edges: int) -> FoldAction:
