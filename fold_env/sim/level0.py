@@ -314,9 +314,14 @@ class Level0Sim:
                     t0,
                 )
             if seed is None:
-                return self._invalid(
-                    state, Reason.PRECONDITION, Attribution(message="no paper under flap_point"), t0
+                where = flap_paper_point if flap_paper_point is not None else flap_point
+                on_crease = flap_paper_point is not None and _on_a_crease(state.cp, where)
+                msg = (
+                    f"the flap point {tuple(where)} lies on a crease: pick a point inside one face"
+                    if on_crease
+                    else f"no paper under the flap point {tuple(where)}"
                 )
+                return self._invalid(state, Reason.PRECONDITION, Attribution(message=msg), t0)
             flap = flap_region(
                 state,
                 n_m,
@@ -400,6 +405,18 @@ def _paper_face_at(cp: CreasePattern, point: np.ndarray) -> int | None:
         if contains_xy(Polygon(cp.vertices_coords[list(cyc)]), *point):
             return f
     return None
+
+
+def _on_a_crease(cp: CreasePattern, point: Any) -> bool:
+    """True if a paper point lies on an edge (it then belongs to no single face)."""
+    from shapely import Point
+    from shapely.geometry import LineString
+
+    p = Point(*np.asarray(point, dtype=float))
+    tol = 1e-9 * cp.scale
+    return any(
+        LineString(cp.vertices_coords[e]).distance(p) <= tol for e in cp.edges_vertices.tolist()
+    )
 
 
 def _face_at(state: FoldState, point: np.ndarray, viewer: int) -> int | None:

@@ -212,3 +212,17 @@ def test_turn_over_and_rotate_change_only_the_view() -> None:
     assert np.allclose(r.vertices_view, s.vertices_folded @ r.view.T)
     stop = sim.step(ref, r, "stop - - - -")
     assert stop.valid and stop.done and stop.next_state.t == 3
+
+
+def test_a_flap_point_on_a_crease_is_refused_with_a_clear_message() -> None:
+    run = run_line_program(
+        [
+            LineStep("valley", ((0.5, 0), (0.5, 1)), moving=(1, 0.5)),
+            LineStep(
+                "valley", ((0, 0.5), (0.5, 0.5)), moving=(0.75, 0.9), scope="flap", flap=(0.5, 0.9)
+            ),
+        ]
+    )
+    r = run.results[-1]
+    assert not r.valid and r.reason is Reason.PRECONDITION
+    assert "lies on a crease" in r.info["attribution"]["message"]
