@@ -34,8 +34,11 @@ from pathlib import Path
 from typing import Any
 
 from fold_env.cp import canonicalize, load
+from fold_env.render.episode_gif import save_episode_gif
 from fold_env.sim.actions import FoldAction
-from fold_env.sim.episode import (
+from fold_env.sim.episode import save_episode_fold
+from fold_env.sim.program import LineStep, unit_square
+from fold_env.sim.program_io import (
     Episode,
     LineFoldStep,
     ProgramError,
@@ -43,10 +46,7 @@ from fold_env.sim.episode import (
     parse_token_program,
     record_line_episode,
     record_token_episode,
-    save_episode_fold,
-    save_episode_gif,
 )
-from fold_env.sim.program import LineStep, unit_square
 from fold_env.sim.state import FoldState
 
 #: Largest program file read (bytes).

@@ -15,21 +15,23 @@ from test_models import PROGRAMS
 from fold_env.cp import DanglingIndexError, FormatError, canonicalize, load
 from fold_env.cp.io.fold import cp_from_fold
 from fold_env.sim.episode import (
-    LineFoldStep,
-    ProgramError,
     episode_from_fold,
     episode_to_fold,
-    line_step_from_dict,
     load_episode_fold,
-    parse_line_program,
-    parse_token_program,
-    record_line_episode,
-    record_token_episode,
     refine_state,
     save_episode_fold,
 )
 from fold_env.sim.level0 import Level0Sim
 from fold_env.sim.program import folded_image, step_line, unit_square
+from fold_env.sim.program_io import (
+    LineFoldStep,
+    ProgramError,
+    line_step_from_dict,
+    parse_line_program,
+    parse_token_program,
+    record_line_episode,
+    record_token_episode,
+)
 from fold_env.sim.state import FoldState
 from fold_env.sim.verify import verify_state
 from learn2fold.cli import main
