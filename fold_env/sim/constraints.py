@@ -69,13 +69,11 @@ from functools import cache, cached_property, lru_cache
 from typing import Any
 
 import numpy as np
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from ..cp.embedding import rotation_system
 from ..cp.pattern import CreasePattern
-from ..cp.planarize import candidate_pairs
+from ..cp.planarize import candidate_pairs as _planar_candidate_pairs
 from .flat import FlatGeometry
 
 __all__ = [
@@ -316,29 +314,96 @@ def join_on(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return i, j
 
 
-def _cluster(
-    points: np.ndarray, eps: float, rank: np.ndarray | None = None
-) -> tuple[np.ndarray, np.ndarray]:
+def _unique(a: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``np.unique(a, return_index=True, return_inverse=True)`` of a 1-D integer array,
+    without its fixed overhead (which dominates on the small arrays of one fold): the
+    sorted unique values, the index of each one's first occurrence and the inverse."""
+    a = np.asarray(a)
+    n = len(a)
+    order = np.argsort(a, kind="stable")
+    srt = a[order]
+    flag = np.empty(n, dtype=bool)
+    if n:
+        flag[0] = True
+        np.not_equal(srt[1:], srt[:-1], out=flag[1:])
+    inverse = np.empty(n, dtype=np.intp)
+    inverse[order] = np.cumsum(flag) - 1
+    return srt[flag], order[flag], inverse
+
+
+def _stack(cols: list[np.ndarray]) -> np.ndarray:
+    """``np.stack(cols, axis=1)`` of equal-length 1-D arrays, with less overhead."""
+    out = np.empty((len(cols[0]), len(cols)), dtype=np.result_type(*cols))
+    for t, c in enumerate(cols):
+        out[:, t] = c
+    return out
+
+
+def _components(n: int, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Connected components of the undirected graph on ``n`` nodes with edges ``a[k]-b[k]``:
+    every node is labelled by the smallest node of its component.
+
+    Hook-and-shortcut in numpy (every label points to a smaller or equal node of the same
+    component; the loop ends when both ends of every edge share a label and every label is
+    its own label, so each component has one label, necessarily its smallest node). Much
+    cheaper than a sparse matrix plus ``csgraph`` on the small graphs seen here.
+    """
+    lab = np.arange(n)
+    if len(a) == 0:
+        return lab
+    while True:
+        la, lb = lab[a], lab[b]
+        if np.array_equal(la, lb):
+            return lab
+        m = np.minimum(la, lb)
+        np.minimum.at(lab, la, m)
+        np.minimum.at(lab, lb, m)
+        while True:
+            nxt = lab[lab]
+            if np.array_equal(nxt, lab):
+                break
+            lab = nxt
+
+
+def _cluster(points: np.ndarray, eps: float) -> tuple[np.ndarray, np.ndarray]:
     """Merge points closer than eps (single linkage). Returns (labels, representatives);
-    a cluster is represented by its member of lowest rank (default: lowest index)."""
+    a cluster is represented by its member of lowest index, and clusters are numbered in
+    the order of their representatives."""
     n = len(points)
     if n == 0:
         return np.zeros(0, dtype=np.int64), points
     pairs = cKDTree(points).query_pairs(eps, output_type="ndarray")
     if len(pairs) == 0:
         return np.arange(n), points
-    g = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
-    _, comp = connected_components(g, directed=False)
-    key = np.arange(n) if rank is None else rank
-    best = np.full(comp.max() + 1, np.iinfo(np.int64).max)
-    np.minimum.at(best, comp, key)
-    # representative index per component: the member whose key equals the minimum
-    rep_of_comp = np.empty(comp.max() + 1, dtype=np.int64)
-    is_rep = key == best[comp]
-    rep_of_comp[comp[is_rep]] = np.flatnonzero(is_rep)
-    reps = rep_of_comp[comp]
-    uniq, labels = np.unique(reps, return_inverse=True)
+    reps = _components(n, pairs[:, 0], pairs[:, 1])
+    uniq, _, labels = _unique(reps)
     return labels.astype(np.int64), points[uniq]
+
+
+@lru_cache(maxsize=64)
+def _triu_pairs(n: int) -> tuple[np.ndarray, np.ndarray]:
+    i, j = np.triu_indices(n, k=1)
+    i.setflags(write=False)
+    j.setflags(write=False)
+    return i, j
+
+
+def _candidate_pairs(a: np.ndarray, b: np.ndarray, pad: float) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`fold_env.cp.planarize.candidate_pairs` (same pairs, same order), with the
+    all-pairs index of small inputs cached instead of rebuilt on every call."""
+    n = len(a)
+    if n < 2 or n > 256:
+        return _planar_candidate_pairs(a, b, pad)
+    lo = np.minimum(a, b) - pad
+    hi = np.maximum(a, b) + pad
+    i, j = _triu_pairs(n)
+    overlap = (
+        (lo[i, 0] <= hi[j, 0])
+        & (lo[j, 0] <= hi[i, 0])
+        & (lo[i, 1] <= hi[j, 1])
+        & (lo[j, 1] <= hi[i, 1])
+    )
+    return i[overlap].astype(np.int64), j[overlap].astype(np.int64)
 
 
 def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -375,8 +440,8 @@ def build_arrangement(
     ends = vlab[edges]
     lo_, hi_ = ends.min(axis=1), ends.max(axis=1)
     n0 = len(pts0)
-    ukey, edge_useg = np.unique(lo_ * n0 + hi_, return_inverse=True)
-    useg = np.stack([ukey // n0, ukey % n0], axis=1)
+    ukey, _, edge_useg = _unique(lo_ * n0 + hi_)
+    useg = _stack([ukey // n0, ukey % n0])
     if (useg[:, 0] == useg[:, 1]).any():
         raise ValueError("an edge folds onto a single point (eps too large?)")
     a, b = pts0[useg[:, 0]], pts0[useg[:, 1]]
@@ -384,22 +449,28 @@ def build_arrangement(
     length = np.hypot(*(b - a).T)
 
     # (2) split points: endpoints on other segments' interiors, proper crossings.
-    i, j = candidate_pairs(a, b, eps)
+    i, j = _candidate_pairs(a, b, eps)
     split_seg: list[np.ndarray] = []
     split_t: list[np.ndarray] = []
     split_pt: list[np.ndarray] = []  # point ids (into pts0) or -1 - k for new point k
     new_pts: list[np.ndarray] = []
     if len(i):
-        for src, dst in ((i, j), (j, i)):
-            for col in (0, 1):
-                p = pts0[useg[src, col]]
-                d = b[dst] - a[dst]
-                t = np.einsum("ij,ij->i", p - a[dst], d) / length[dst] ** 2
-                dist = np.abs(_cross(d, p - a[dst])) / length[dst]
-                inner = (dist <= eps) & (t * length[dst] > eps) & ((1 - t) * length[dst] > eps)
-                split_seg.append(dst[inner])
-                split_t.append(t[inner])
-                split_pt.append(useg[src[inner], col])
+        # endpoint col of segment src on the interior of dst, for (src, dst, col) in
+        # ((i, j, 0), (i, j, 1), (j, i, 0), (j, i, 1)), all in one pass
+        src = np.concatenate([i, i, j, j])
+        dst = np.concatenate([j, j, i, i])
+        col = np.repeat(np.array([0, 1, 0, 1]), len(i))
+        pid_ = useg[src, col]
+        p = pts0[pid_]
+        d = b[dst] - a[dst]
+        ld = length[dst]
+        pa_ = p - a[dst]
+        t = np.einsum("ij,ij->i", pa_, d) / ld**2
+        dist = np.abs(_cross(d, pa_)) / ld
+        inner = (dist <= eps) & (t * ld > eps) & ((1 - t) * ld > eps)
+        split_seg.append(dst[inner])
+        split_t.append(t[inner])
+        split_pt.append(pid_[inner])
         r, s = b[i] - a[i], b[j] - a[j]
         denom = _cross(r, s)
         qp = a[j] - a[i]
@@ -423,8 +494,7 @@ def build_arrangement(
     x_all = np.concatenate(new_pts) if new_pts else np.zeros((0, 2))
     if len(x_all):
         allp = np.concatenate([pts0, x_all])
-        rank = np.arange(len(allp))  # existing points win
-        lab, pts = _cluster(allp, eps, rank)
+        lab, pts = _cluster(allp, eps)  # lowest index wins: existing points first
     else:
         lab, pts = np.arange(n0), pts0
     seg_ids = np.concatenate([np.arange(n_u), np.arange(n_u), *split_seg])
@@ -439,13 +509,13 @@ def build_arrangement(
     keep = p != q
     p, q, parent = p[keep], q[keep], parent[keep]
     n_p = len(pts)
-    skey, sub_seg = np.unique(np.minimum(p, q) * n_p + np.maximum(p, q), return_inverse=True)
-    segments = np.stack([skey // n_p, skey % n_p], axis=1)
+    skey, _, sub_seg = _unique(np.minimum(p, q) * n_p + np.maximum(p, q))
+    segments = _stack([skey // n_p, skey % n_p])
     n_s = len(segments)
 
     # (3) which CP edges lie on each segment (through the unique folded segments).
     ue_seg, ue_edge = join_on(parent, edge_useg)  # sub-segment rows x CP edges
-    inc_key = np.unique(sub_seg[ue_seg] * len(edges) + ue_edge)
+    inc_key = _unique(sub_seg[ue_seg] * len(edges) + ue_edge)[0]
     inc_segment, inc_edge = inc_key // len(edges), inc_key % len(edges)
     # side of the segment on which each face of the edge lies
     sd = pts[segments[inc_segment, 1]] - pts[segments[inc_segment, 0]]
@@ -453,7 +523,7 @@ def build_arrangement(
     along = np.where(np.einsum("ij,ij->i", sd, ed) >= 0, 1, -1)
     ef = edges_faces[inc_edge]
     o = np.where(ef >= 0, faces_orientation[np.maximum(ef, 0)], 0)
-    inc_side = np.stack([o[:, 0] * along, -o[:, 1] * along], axis=1).astype(np.int8)
+    inc_side = _stack([o[:, 0] * along, -o[:, 1] * along]).astype(np.int8)
 
     # (4) faces of the planar graph (cells): trace half-edge cycles.
     rot = rotation_system(pts, segments)
@@ -465,14 +535,14 @@ def build_arrangement(
     deg = rot.offsets[heads + 1] - rot.offsets[heads]
     nxt = rot.order[rot.offsets[heads] + (rot.position[h ^ 1] - 1) % deg]
     lab = _cycle_labels(nxt)
-    cyc_ids, he_cycle = np.unique(lab, return_inverse=True)
+    cyc_ids, _, he_cycle = _unique(lab)
     pa, pb = pts[tails], pts[heads]
     area = 0.5 * np.bincount(he_cycle, weights=_cross(pa, pb), minlength=len(cyc_ids))
     bounded = area > 0
     cell_of_cycle = np.full(len(cyc_ids), -1, dtype=np.int64)
     cell_of_cycle[bounded] = np.arange(int(bounded.sum()))
     he_cell = cell_of_cycle[he_cycle]
-    segments_cells = np.stack([he_cell[0::2], he_cell[1::2]], axis=1)
+    segments_cells = _stack([he_cell[0::2], he_cell[1::2]])
     n_c = int(bounded.sum())
     cells_area = area[bounded]
 
@@ -488,7 +558,7 @@ def build_arrangement(
     h0[he_cell[hc[order[first]]]] = hc[order[first]]
     d0 = pb[h0] - pa[h0]
     m0 = 0.5 * (pa[h0] + pb[h0])
-    nrm = np.stack([-d0[:, 1], d0[:, 0]], axis=1) / np.hypot(*d0.T)[:, None]
+    nrm = _stack([-d0[:, 1], d0[:, 0]]) / np.hypot(*d0.T)[:, None]
     c_of = he_cell[hc]
     m, n = m0[c_of], nrm[c_of]
     sa, sb = pa[hc], pb[hc]
@@ -526,6 +596,19 @@ def build_arrangement(
     )
 
 
+@lru_cache(maxsize=64)
+def _padded_faces(faces_vertices: tuple[tuple[int, ...], ...]) -> tuple[np.ndarray, np.ndarray]:
+    """``(F, K)`` vertex cycles padded by repeating the last vertex (the padded sides have
+    zero length and never cross), and the same rolled by one (each side's far end).
+    Depends on the CP only, so it is computed once per pattern."""
+    k = max(len(f) for f in faces_vertices)
+    fv = np.array([list(f) + [f[-1]] * (k - len(f)) for f in faces_vertices], dtype=np.int64)
+    nxt = np.roll(fv, -1, axis=1)
+    for arr in (fv, nxt):
+        arr.setflags(write=False)
+    return fv, nxt
+
+
 def _cells_faces(
     points: np.ndarray,
     vertices: np.ndarray,
@@ -538,11 +621,10 @@ def _cells_faces(
     the points are strictly inside cells, never on a face's outline.
     """
     n_f = len(faces_vertices)
-    k = max(len(f) for f in faces_vertices)
-    # pad by repeating the last vertex: the padded sides have zero length and never cross
-    fv = np.array([list(f) + [f[-1]] * (k - len(f)) for f in faces_vertices], dtype=np.int64)
+    fv, fv_next = _padded_faces(faces_vertices)
+    k = fv.shape[1]
     poly = vertices[fv]  # (F, K, 2)
-    nxt = np.roll(poly, -1, axis=1)
+    nxt = vertices[fv_next]  # == np.roll(poly, -1, axis=1)
     lo = poly.min(axis=1)
     hi = poly.max(axis=1)
     rows: list[np.ndarray] = []
@@ -711,7 +793,7 @@ def _combos(cells_offsets: np.ndarray, cells_faces: np.ndarray, r: int, n_f: int
     """Unique sorted r-subsets of faces sharing a cell, encoded in base n_f."""
     sizes = np.diff(cells_offsets)
     out = []
-    for n in np.unique(sizes[sizes >= r]).tolist():
+    for n in _unique(sizes[sizes >= r])[0].tolist():
         cells = np.flatnonzero(sizes == n)
         rows = cells_faces[cells_offsets[cells][:, None] + np.arange(n)]  # (m, n) sorted
         idx = _combination_index(n, r)
@@ -756,10 +838,9 @@ def _redundant_triples(
         return out
     a = taco_tortilla[:, 2] * n_f + taco_tortilla[:, 0]
     b = taco_tortilla[:, 2] * n_f + taco_tortilla[:, 1]
-    nodes, inv = np.unique(np.concatenate([a, b]), return_inverse=True)
+    nodes, _, inv = _unique(np.concatenate([a, b]))
     m = len(a)
-    g = coo_matrix((np.ones(m), (inv[:m], inv[m:])), shape=(len(nodes), len(nodes)))
-    _, lab = connected_components(g, directed=False)
+    lab = _components(len(nodes), inv[:m], inv[m:])
     find = _lookup(nodes, n_f * n_f)
 
     def comp(x: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -805,7 +886,7 @@ def build_layer_problem(
 
     # -- variables: pairs of faces sharing a cell
     pair_keys = _combos(arr.cells_offsets, arr.cells_faces, 2, n_f)
-    pairs = np.stack([pair_keys // n_f, pair_keys % n_f], axis=1)
+    pairs = _stack([pair_keys // n_f, pair_keys % n_f])
     n_p = len(pairs)
 
     find_pair = _lookup(pair_keys, n_f * n_f)
@@ -833,7 +914,8 @@ def build_layer_problem(
     # -- per (segment, edge) incidence: the edge's faces and their sides. Outline (B) and
     # cut (C) edges join nothing, so they produce no constraint.
     inc_s, inc_e, side = arr.inc_segment, arr.inc_edge, arr.inc_side
-    interior = (ef[inc_e] >= 0).all(axis=1) & ~np.isin(assign[inc_e], ("B", "C"))
+    a_inc = assign[inc_e]
+    interior = (ef[inc_e] >= 0).all(axis=1) & (a_inc != "B") & (a_inc != "C")
     inc_s, inc_e, side = inc_s[interior], inc_e[interior], side[interior]
     fa, fb = ef[inc_e, 0], ef[inc_e, 1]
     taco = side[:, 0] == side[:, 1]
@@ -842,29 +924,29 @@ def build_layer_problem(
     i, j = join_on(inc_s, inc_s)
     keep = inc_e[i] < inc_e[j]
     i, j = i[keep], j[keep]
-    _, first = np.unique(inc_e[i] * cp.n_edges + inc_e[j], return_index=True)
+    _, first, _ = _unique(inc_e[i] * cp.n_edges + inc_e[j])
     i, j = i[first], j[first]
     t1_, t2_ = taco[i], taco[j]
     # taco-taco: both folded, same side
     m = t1_ & t2_ & (side[i, 0] == side[j, 0])
     add(
         TACO_TACO,
-        np.stack([fa[i[m]], fb[i[m]], fa[j[m]], fb[j[m]]], 1),
-        np.stack([inc_e[i[m]], inc_e[j[m]]], 1),
+        _stack([fa[i[m]], fb[i[m]], fa[j[m]], fb[j[m]]]),
+        _stack([inc_e[i[m]], inc_e[j[m]]]),
     )
     # taco-tortilla: one folded, the other flat; the flat one's face on the taco's side
     for tk, fl in ((i, j), (j, i)):
         m = taco[tk] & ~taco[fl]
         a_, b_ = tk[m], fl[m]
         c = np.where(side[b_, 0] == side[a_, 0], fa[b_], fb[b_])
-        add(TACO_TORTILLA, np.stack([fa[a_], fb[a_], c], 1), np.stack([inc_e[a_], inc_e[b_]], 1))
+        add(TACO_TORTILLA, _stack([fa[a_], fb[a_], c]), _stack([inc_e[a_], inc_e[b_]]))
     # tortilla-tortilla: both flat; pair the faces on each side
     m = ~t1_ & ~t2_
     a_, b_ = i[m], j[m]
     same = side[b_, 0] == side[a_, 0]
     c = np.where(same, fa[b_], fb[b_])
     d = np.where(same, fb[b_], fa[b_])
-    add(TORTILLA_TORTILLA, np.stack([fa[a_], fb[a_], c, d], 1), np.stack([inc_e[a_], inc_e[b_]], 1))
+    add(TORTILLA_TORTILLA, _stack([fa[a_], fb[a_], c, d]), _stack([inc_e[a_], inc_e[b_]]))
 
     # -- edge x face: faces covering both cells of a segment the edge lies on
     sc = arr.segments_cells
@@ -880,24 +962,24 @@ def build_layer_problem(
     f3 = span_face[jj]
     ok = (f3 != fa[ii]) & (f3 != fb[ii])
     ii, f3 = ii[ok], f3[ok]
-    _, first = np.unique(inc_e[ii] * n_f + f3, return_index=True)
+    _, first, _ = _unique(inc_e[ii] * n_f + f3)
     ii, f3 = ii[first], f3[first]
     m = taco[ii]
     add(
         TACO_TORTILLA,
-        np.stack([fa[ii[m]], fb[ii[m]], f3[m]], 1),
-        np.stack([inc_e[ii[m]], np.full(int(m.sum()), -1)], 1),
+        _stack([fa[ii[m]], fb[ii[m]], f3[m]]),
+        _stack([inc_e[ii[m]], np.full(int(m.sum()), -1)]),
     )
     nm = ~m
     add(
         TORTILLA_TORTILLA,
-        np.stack([fa[ii[nm]], fb[ii[nm]], f3[nm], f3[nm]], 1),
-        np.stack([inc_e[ii[nm]], np.full(int(nm.sum()), -1)], 1),
+        _stack([fa[ii[nm]], fb[ii[nm]], f3[nm], f3[nm]]),
+        _stack([inc_e[ii[nm]], np.full(int(nm.sum()), -1)]),
     )
 
     # -- transitivity: triples sharing a cell, less those the taco-tortillas imply
     tri = _combos(arr.cells_offsets, arr.cells_faces, 3, n_f)
-    tri_faces = np.stack([tri // (n_f * n_f), (tri // n_f) % n_f, tri % n_f], axis=1)
+    tri_faces = _stack([tri // (n_f * n_f), (tri // n_f) % n_f, tri % n_f])
     n_trans_all = len(tri_faces)
     if reduce_transitivity:
 
@@ -911,12 +993,24 @@ def build_layer_problem(
 
     # -- assemble the merged literal arrays
     kinds_l, faces_l, var_l, sign_l, edges_l = [], [], [], [], []
+    # every literal of every family in one lookup (in family, then literal order, so a
+    # missing pair is reported for the same literal as one lookup per column would)
+    lit_x = [
+        fc[:, x] for kind, fc in zip(fams_kind, fams_faces, strict=True) for x, _ in LITERALS[kind]
+    ]
+    lit_y = [
+        fc[:, y] for kind, fc in zip(fams_kind, fams_faces, strict=True) for _, y in LITERALS[kind]
+    ]
+    if lit_x:
+        all_v, all_s = lit(np.concatenate(lit_x), np.concatenate(lit_y))
+    at = 0
     for kind, fc, ed in zip(fams_kind, fams_faces, fams_edges, strict=True):
         n = len(fc)
         lv = np.full((n, MAX_LITERALS), n_p, dtype=np.int64)
         ls = np.ones((n, MAX_LITERALS), dtype=np.int8)
-        for t, (x, y) in enumerate(LITERALS[kind]):
-            lv[:, t], ls[:, t] = lit(fc[:, x], fc[:, y])
+        for t in range(len(LITERALS[kind])):
+            lv[:, t], ls[:, t] = all_v[at : at + n], all_s[at : at + n]
+            at += n
         f4 = np.full((n, 4), -1, dtype=np.int64)
         f4[:, : fc.shape[1]] = fc
         kinds_l.append(np.full(n, kind, dtype=np.int8))
@@ -940,7 +1034,7 @@ def build_layer_problem(
         source_edges = np.zeros((0, 2), dtype=np.int64)
 
     # -- unit constraints of M/V creases: B above A iff (V and A up) or (M and A flipped)
-    mv = np.flatnonzero(np.isin(assign, ("M", "V")) & (ef >= 0).all(axis=1))
+    mv = np.flatnonzero(((assign == "M") | (assign == "V")) & (ef >= 0).all(axis=1))
     a_f, b_f = ef[mv, 0], ef[mv, 1]
     val = orient[a_f] * np.where(assign[mv] == "V", 1, -1)
     uv, us = lit(b_f, a_f) if len(mv) else (np.zeros(0, np.int64), np.zeros(0, np.int8))

@@ -26,6 +26,7 @@ The result is a :class:`LineFoldOutcome` — a new state or a reason with attrib
 
 from __future__ import annotations
 
+import weakref
 from collections import deque
 from dataclasses import dataclass, field
 
@@ -34,7 +35,7 @@ import numpy as np
 from ..cp.pattern import CreasePattern
 from .flat import FlatGeometry
 from .reasons import Attribution, Reason
-from .state import FoldState
+from .state import FoldState, _share_vertices_folded
 
 __all__ = [
     "LineFoldOutcome",
@@ -66,19 +67,35 @@ def line_through(p: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, float]:
     return n, float(n @ p)
 
 
+#: Per CP: the face cycles as CSR (offsets, concatenated vertices); CP-only data.
+_FACES_CSR: weakref.WeakKeyDictionary[CreasePattern, tuple[np.ndarray, np.ndarray]] = (
+    weakref.WeakKeyDictionary()
+)
+
+
+def _faces_csr(cp: CreasePattern) -> tuple[np.ndarray, np.ndarray]:
+    got = _FACES_CSR.get(cp)
+    if got is None:
+        off = np.zeros(cp.n_faces + 1, dtype=np.int64)
+        np.cumsum([len(f) for f in cp.faces_vertices], out=off[1:])
+        flat = (
+            np.concatenate([np.asarray(f) for f in cp.faces_vertices])
+            if cp.n_faces
+            else np.zeros(0, int)
+        )
+        off.setflags(write=False)
+        flat.setflags(write=False)
+        got = _FACES_CSR[cp] = (off, flat)
+    return got
+
+
 def side_of_faces(state: FoldState, n: np.ndarray, d: float) -> tuple[np.ndarray, np.ndarray]:
     """Per face: +1 positive side, −1 negative, 0 crossed; and per-vertex signed distances."""
     cp = state.cp
     tol = ON_LINE_RTOL * cp.scale
     s = state.vertices_folded @ n - d
     s = np.where(np.abs(s) <= tol, 0.0, s)
-    off = np.zeros(cp.n_faces + 1, dtype=np.int64)
-    np.cumsum([len(f) for f in cp.faces_vertices], out=off[1:])
-    flat = (
-        np.concatenate([np.asarray(f) for f in cp.faces_vertices])
-        if cp.n_faces
-        else np.zeros(0, int)
-    )
+    off, flat = _faces_csr(cp)
     vals = s[flat]
     hi = np.maximum.reduceat(vals, off[:-1]) if cp.n_faces else np.zeros(0)
     lo = np.minimum.reduceat(vals, off[:-1]) if cp.n_faces else np.zeros(0)
@@ -158,6 +175,7 @@ def fold_along_line(
     assign[hinges[~was_folded]] = "U"
     assign[hinges[was_folded]] = "F"
     moved = state.evolve(faces_matrix=mats, faces_translation=trans)
+    _share_vertices_folded(moved, state, moving)  # only M's vertices move
     try:
         problem = build_layer_problem(cp, _geometry(moved), assign)
     except ValueError as exc:
@@ -171,29 +189,19 @@ def fold_along_line(
         )
 
     # Stacking: keep old relative orders, M reversed, M vs fixed by the swing direction.
-    old = {
-        (int(i), int(j)): int(a)
-        for (i, j), a in zip(state.pairs.tolist(), state.above.tolist(), strict=True)
-    }
     pairs = np.asarray(problem.pairs, dtype=np.int64).reshape(-1, 2)
-    above = np.zeros(len(pairs), dtype=np.int8)
-    for k, (i, j) in enumerate(pairs.tolist()):
-        mi, mj = moving[i], moving[j]
-        if mi and mj:
-            above[k] = -old.get((i, j), 0)
-        elif not mi and not mj:
-            above[k] = old.get((i, j), 0)
-        else:
-            above[k] = towards if mi else -towards
-        if above[k] == 0:
-            # A pair inside one part that did not overlap before cannot overlap now.
-            return LineFoldOutcome(
-                False,
-                Reason.PRECONDITION,
-                attribution=Attribution(
-                    faces=(i, j), message="internal: stacking of a rigid part changed"
-                ),
-            )
+    above = _new_stacking(state, pairs, moving, towards)
+    zero = np.flatnonzero(above == 0)
+    if len(zero):
+        # A pair inside one part that did not overlap before cannot overlap now.
+        i, j = (int(f) for f in pairs[zero[0]])
+        return LineFoldOutcome(
+            False,
+            Reason.PRECONDITION,
+            attribution=Attribution(
+                faces=(i, j), message="internal: stacking of a rigid part changed"
+            ),
+        )
 
     if verify:
         bad = check_orders(problem, above)
@@ -213,9 +221,15 @@ def fold_along_line(
     # New crease angles on the hinges: V iff the moving face is on the fixed face's front.
     alpha = state.alpha.copy()
     orient = moved.faces_orientation
-    order = {
-        (int(i), int(j)): int(a) for (i, j), a in zip(pairs.tolist(), above.tolist(), strict=True)
-    }
+    n_f = cp.n_faces
+    pair_keys = pairs[:, 0] * n_f + pairs[:, 1]  # sorted: problem.pairs is sorted
+
+    def order_of(i: int, j: int) -> int:
+        k = int(np.searchsorted(pair_keys, i * n_f + j))
+        if k >= len(pair_keys) or pair_keys[k] != i * n_f + j:
+            raise KeyError((i, j))
+        return int(above[k])
+
     for e, folded_before in zip(hinges.tolist(), was_folded.tolist(), strict=True):
         if folded_before:
             alpha[e] = 0.0
@@ -223,11 +237,44 @@ def fold_along_line(
         a_, b_ = int(ef[e, 0]), int(ef[e, 1])
         fixed, mov = (a_, b_) if not moving[a_] else (b_, a_)
         key = (min(fixed, mov), max(fixed, mov))
-        mov_above = order[key] if key[0] == mov else -order[key]
+        o_key = order_of(*key)
+        mov_above = o_key if key[0] == mov else -o_key
         alpha[e] = 180.0 if mov_above * orient[fixed] > 0 else -180.0
     rho = np.maximum(state.rho, np.abs(alpha) / 180.0)
     new_state = moved.evolve(alpha=alpha, rho=rho, pairs=pairs, above=above)
+    _share_vertices_folded(new_state, moved, None)  # same transforms
     return LineFoldOutcome(True, Reason.OK, state=new_state, moving=moving, hinges=hinges)
+
+
+def _new_stacking(
+    state: FoldState, pairs: np.ndarray, moving: np.ndarray, towards: int
+) -> np.ndarray:
+    """Step 4's stacking of the new overlapping ``pairs`` (``i < j``): the old order inside
+    the fixed part, reversed inside M, M above the fixed faces if it swings towards +z
+    (below otherwise); 0 for a pair inside one part that did not overlap before."""
+    above = np.zeros(len(pairs), dtype=np.int8)
+    if len(pairs) == 0:
+        return above
+    n_f = state.cp.n_faces
+    i, j = pairs[:, 0], pairs[:, 1]
+    old_pairs = np.asarray(state.pairs, dtype=np.int64).reshape(-1, 2)
+    old_keys = old_pairs[:, 0] * n_f + old_pairs[:, 1]
+    old_above = np.asarray(state.above, dtype=np.int8)
+    order = np.argsort(old_keys, kind="stable")
+    sk = old_keys[order]
+    q = i * n_f + j
+    prev = np.zeros(len(pairs), dtype=np.int8)
+    if len(sk):
+        # the last of equal keys, as a dict built from the old pairs would keep
+        k = np.searchsorted(sk, q, side="right") - 1
+        hit = (k >= 0) & (sk[np.maximum(k, 0)] == q)
+        prev[hit] = old_above[order[k[hit]]]
+    mi, mj = moving[i], moving[j]
+    above[mi & mj] = -prev[mi & mj]
+    above[~mi & ~mj] = prev[~mi & ~mj]
+    cross = mi != mj
+    above[cross] = np.where(mi[cross], towards, -towards)
+    return above
 
 
 def select_moving(

@@ -20,6 +20,7 @@ A state is an immutable value: copy-free sharing, ``==`` / ``hash`` on a canonic
 from __future__ import annotations
 
 import hashlib
+import weakref
 from dataclasses import dataclass
 from functools import cached_property
 from typing import Any
@@ -43,6 +44,46 @@ def view_matrix(psi: int, flipped: bool) -> np.ndarray:
     if flipped:
         rot = np.array([[-1.0, 0.0], [0.0, 1.0]]) @ rot
     return rot
+
+
+#: Per CP: ``(face, vertices, their paper coordinates)`` for every face that is the first
+#: (in face order) to contain some vertices; depends on the CP only.
+_FIRST_FACES: weakref.WeakKeyDictionary[CreasePattern, list] = weakref.WeakKeyDictionary()
+
+
+def _first_faces(cp: CreasePattern) -> list[tuple[int, np.ndarray, np.ndarray]]:
+    got = _FIRST_FACES.get(cp)
+    if got is None:
+        got = []
+        seen = np.zeros(cp.n_vertices, dtype=bool)
+        for f, cyc in enumerate(cp.faces_vertices):
+            idx = np.asarray(cyc)
+            new = idx[~seen[idx]]
+            if len(new):
+                got.append((f, new, cp.vertices_coords[new]))
+                seen[new] = True
+        _FIRST_FACES[cp] = got
+    return got
+
+
+def _share_vertices_folded(state: FoldState, base: FoldState, changed: np.ndarray | None) -> None:
+    """Fill ``state.vertices_folded`` from ``base``'s, recomputing only the vertices whose
+    first face is in the face mask ``changed`` (None: none).
+
+    Every other face of ``state`` must carry exactly ``base``'s transform (the same numbers),
+    so each vertex gets the very value :attr:`FoldState.vertices_folded` would compute.
+    """
+    if "vertices_folded" in state.__dict__:
+        return
+    prev = base.vertices_folded
+    if changed is None or not np.any(changed):
+        state.__dict__["vertices_folded"] = prev
+        return
+    out = prev.copy()
+    for f, new, coords in _first_faces(state.cp):
+        if changed[f]:
+            out[new] = coords @ state.faces_matrix[f].T + state.faces_translation[f]
+    state.__dict__["vertices_folded"] = _ro(out)
 
 
 def _ro(a: np.ndarray) -> np.ndarray:
@@ -114,15 +155,8 @@ class FoldState:
         """Folded vertex positions in the model frame (through each vertex's first face)."""
         cp = self.cp
         out = np.zeros((cp.n_vertices, 2))
-        seen = np.zeros(cp.n_vertices, dtype=bool)
-        for f, cyc in enumerate(cp.faces_vertices):
-            idx = np.asarray(cyc)
-            new = idx[~seen[idx]]
-            if len(new):
-                out[new] = (
-                    cp.vertices_coords[new] @ self.faces_matrix[f].T + self.faces_translation[f]
-                )
-                seen[new] = True
+        for f, new, coords in _first_faces(cp):
+            out[new] = coords @ self.faces_matrix[f].T + self.faces_translation[f]
         return _ro(out)
 
     @property
