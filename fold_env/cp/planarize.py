@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import itertools
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -48,6 +49,15 @@ class PlanarizeReport:
     n_assignment_conflicts: int
 
 
+@lru_cache(maxsize=64)
+def _triu_pairs(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """All index pairs i < j of n items (cached: the simulator asks for the same n often)."""
+    i, j = np.triu_indices(n, k=1)
+    i.setflags(write=False)
+    j.setflags(write=False)
+    return i, j
+
+
 def candidate_pairs(a: np.ndarray, b: np.ndarray, pad: float) -> tuple[np.ndarray, np.ndarray]:
     """Index pairs ``i < j`` of segments whose bounding boxes (grown by pad) overlap."""
     n = len(a)
@@ -56,7 +66,7 @@ def candidate_pairs(a: np.ndarray, b: np.ndarray, pad: float) -> tuple[np.ndarra
     lo = np.minimum(a, b) - pad
     hi = np.maximum(a, b) + pad
     if n <= 256:
-        i, j = np.triu_indices(n, k=1)
+        i, j = _triu_pairs(n)
     else:
         import shapely
 

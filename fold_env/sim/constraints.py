@@ -73,7 +73,7 @@ from scipy.spatial import cKDTree
 
 from ..cp.embedding import rotation_system
 from ..cp.pattern import CreasePattern
-from ..cp.planarize import candidate_pairs as _planar_candidate_pairs
+from ..cp.planarize import candidate_pairs as _candidate_pairs
 from .flat import FlatGeometry
 
 __all__ = [
@@ -378,32 +378,6 @@ def _cluster(points: np.ndarray, eps: float) -> tuple[np.ndarray, np.ndarray]:
     reps = _components(n, pairs[:, 0], pairs[:, 1])
     uniq, _, labels = _unique(reps)
     return labels.astype(np.int64), points[uniq]
-
-
-@lru_cache(maxsize=64)
-def _triu_pairs(n: int) -> tuple[np.ndarray, np.ndarray]:
-    i, j = np.triu_indices(n, k=1)
-    i.setflags(write=False)
-    j.setflags(write=False)
-    return i, j
-
-
-def _candidate_pairs(a: np.ndarray, b: np.ndarray, pad: float) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`fold_env.cp.planarize.candidate_pairs` (same pairs, same order), with the
-    all-pairs index of small inputs cached instead of rebuilt on every call."""
-    n = len(a)
-    if n < 2 or n > 256:
-        return _planar_candidate_pairs(a, b, pad)
-    lo = np.minimum(a, b) - pad
-    hi = np.maximum(a, b) + pad
-    i, j = _triu_pairs(n)
-    overlap = (
-        (lo[i, 0] <= hi[j, 0])
-        & (lo[j, 0] <= hi[i, 0])
-        & (lo[i, 1] <= hi[j, 1])
-        & (lo[j, 1] <= hi[i, 1])
-    )
-    return i[overlap].astype(np.int64), j[overlap].astype(np.int64)
 
 
 def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:

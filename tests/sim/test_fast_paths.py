@@ -40,14 +40,22 @@ def test_unique_matches_numpy(seed: int) -> None:
 
 
 @pytest.mark.parametrize("seed", range(10))
-def test_candidate_pairs_match(seed: int) -> None:
+def test_candidate_pairs_match_brute_force(seed: int) -> None:
+    # Both paths (cached all-pairs index for n <= 256, STRtree above) against a direct
+    # bounding-box overlap test of every pair.
     rng = np.random.default_rng(seed)
     n = int(rng.integers(0, 80)) if seed < 7 else int(rng.integers(250, 400))
     a, b = rng.random((n, 2)), rng.random((n, 2))
     b = a + 0.05 * (b - a)
-    i, j = cons._candidate_pairs(a, b, 1e-9)
-    ri, rj = candidate_pairs(a, b, 1e-9)
-    assert np.array_equal(i, ri) and np.array_equal(j, rj)
+    i, j = candidate_pairs(a, b, 1e-9)
+    lo, hi = np.minimum(a, b) - 1e-9, np.maximum(a, b) + 1e-9
+    expected = {
+        (x, y)
+        for x in range(n)
+        for y in range(x + 1, n)
+        if (lo[x] <= hi[y]).all() and (lo[y] <= hi[x]).all()
+    }
+    assert set(zip(i.tolist(), j.tolist(), strict=True)) == expected
 
 
 def test_cluster_lowest_index_wins() -> None:
