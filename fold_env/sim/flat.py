@@ -49,10 +49,6 @@ class FlatGeometry:
         """Folded image of paper points lying on ``face``."""
         return points @ self.faces_matrix[face].T + self.faces_translation[face]
 
-    def faces_polygons(self, cp: CreasePattern) -> list[np.ndarray]:
-        """Folded polygon of every face (vertex order as in the CP)."""
-        return [self.vertices_coords[list(f)] for f in cp.faces_vertices]
-
 
 def reflection_across(p: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Affine reflection ``(R, t)`` across the line through points p and q."""

@@ -141,10 +141,6 @@ class FoldState:
         return FoldState(**data)
 
     # ------------------------------------------------------------------ derived
-    @property
-    def is_flat(self) -> bool:
-        return True
-
     @cached_property
     def faces_orientation(self) -> np.ndarray:
         """+1 where a face shows its front towards model +z, −1 where flipped."""

@@ -162,3 +162,17 @@ def test_developed_folded_form_keeps_the_sheet_shape() -> None:
     assert np.allclose(sorted(cp.faces_area), sorted(ref.faces_area))
     assert np.allclose(sorted(cp.edges_length), sorted(ref.edges_length))
     assert abs(cp.faces_area.sum() - 1.0) < 1e-12
+
+
+def test_networkx_views() -> None:
+    cp = load(FIXTURES / "flat-folder/002_traditional_Kabuto.fold")
+    g = cp.to_networkx()
+    assert (g.number_of_nodes(), g.number_of_edges()) == (cp.n_vertices, cp.n_edges)
+    u, v = cp.edges_vertices[3]
+    assert g.edges[int(u), int(v)]["assignment"] == cp.edges_assignment[3]
+    dual = cp.face_dual_graph()
+    interior = int(((cp.edges_faces >= 0).all(axis=1)).sum())
+    assert (dual.number_of_nodes(), dual.number_of_edges()) == (cp.n_faces, interior)
+    import networkx as nx
+
+    assert nx.is_connected(dual)

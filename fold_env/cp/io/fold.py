@@ -33,7 +33,6 @@ from .soup import cp_from_segments
 
 __all__ = [
     "cp_from_fold",
-    "cp_to_fold",
     "dumps_fold",
     "fold_frames",
     "parse_fold_text",
@@ -276,11 +275,6 @@ def _read_bytes(path: str, limits: Limits) -> bytes:
         raise SizeLimitError(f"{size} bytes exceed the limit of {limits.max_bytes}", source=path)
     with open(path, "rb") as fh:
         return fh.read()
-
-
-def cp_to_fold(cp: CreasePattern, *, derived: bool = False, full: bool = False) -> dict[str, Any]:
-    """The FOLD dict of a crease pattern (see :meth:`CreasePattern.to_fold`)."""
-    return cp.to_fold(derived=derived, full=full)
 
 
 def dumps_fold(data: Mapping[str, Any], *, indent: int | None = None) -> str:
