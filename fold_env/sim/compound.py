@@ -37,7 +37,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from .flat import flat_geometry
-from .linefold import LineFoldOutcome, _geometry, _layer_assignment
+from .linefold import LineFoldOutcome, geometry_of, layer_assignment
 from .reasons import Attribution, Reason
 from .state import FoldState
 
@@ -165,10 +165,10 @@ def collapse(
 
     # 3. layer order.
     alpha = np.nan_to_num(target, nan=180.0)
-    assign = _layer_assignment(moved.evolve(alpha=alpha.copy()))
+    assign = layer_assignment(moved.evolve(alpha=alpha.copy()))
     assign[free] = "U"
     try:
-        problem = build_layer_problem(cp, _geometry(moved), assign)
+        problem = build_layer_problem(cp, geometry_of(moved), assign)
     except ValueError as exc:
         return _fail(Reason.PRECONDITION, message=f"degenerate folded geometry: {exc}")
     old = {

@@ -41,7 +41,10 @@ __all__ = [
     "LineFoldOutcome",
     "flap_region",
     "fold_along_line",
+    "geometry_of",
+    "layer_assignment",
     "line_through",
+    "reflect_moving",
     "select_moving",
     "side_of_faces",
 ]
@@ -108,7 +111,8 @@ def _edges_on_line(cp: CreasePattern, s: np.ndarray) -> np.ndarray:
     return (s[ev[:, 0]] == 0) & (s[ev[:, 1]] == 0)
 
 
-def _geometry(state: FoldState) -> FlatGeometry:
+def geometry_of(state: FoldState) -> FlatGeometry:
+    """The state's isometries as the layer solver's :class:`FlatGeometry`."""
     return FlatGeometry(
         faces_matrix=state.faces_matrix,
         faces_translation=state.faces_translation,
@@ -122,6 +126,21 @@ def _geometry(state: FoldState) -> FlatGeometry:
 def _reflect(n: np.ndarray, d: float) -> tuple[np.ndarray, np.ndarray]:
     r = np.eye(2) - 2.0 * np.outer(n, n)
     return r, 2.0 * d * n
+
+
+def reflect_moving(state: FoldState, moving: np.ndarray, n: np.ndarray, d: float) -> FoldState:
+    """The state with the faces of ``moving`` reflected across n·x = d (the fold's motion).
+
+    Only the moved faces' vertices are refolded; the others keep their positions.
+    """
+    r, t = _reflect(n, d)
+    mats = state.faces_matrix.copy()
+    trans = state.faces_translation.copy()
+    mats[moving] = r @ mats[moving]
+    trans[moving] = trans[moving] @ r.T + t
+    moved = state.evolve(faces_matrix=mats, faces_translation=trans)
+    _share_vertices_folded(moved, state, moving)
+    return moved
 
 
 def fold_along_line(
@@ -162,22 +181,15 @@ def fold_along_line(
     moving, hinges = selected
     ef = cp.edges_faces
 
-    # Motion: reflect M across L.
-    r, t = _reflect(n, d)
-    mats = state.faces_matrix.copy()
-    trans = state.faces_translation.copy()
-    mats[moving] = r @ mats[moving]
-    trans[moving] = trans[moving] @ r.T + t
+    moved = reflect_moving(state, moving, n, d)
 
     # Provisional crease labels: hinges become U (folded, sense decided by the stack) or F.
     was_folded = np.abs(state.alpha[hinges]) >= 180.0 - 1e-9
-    assign = _layer_assignment(state)
+    assign = layer_assignment(state)
     assign[hinges[~was_folded]] = "U"
     assign[hinges[was_folded]] = "F"
-    moved = state.evolve(faces_matrix=mats, faces_translation=trans)
-    _share_vertices_folded(moved, state, moving)  # only M's vertices move
     try:
-        problem = build_layer_problem(cp, _geometry(moved), assign)
+        problem = build_layer_problem(cp, geometry_of(moved), assign)
     except ValueError as exc:
         # Sliver faces (a fold line a hair off an existing crease) make the overlap
         # arrangement degenerate: refuse the step rather than guess.
@@ -373,7 +385,7 @@ def select_moving(
     return moving, hinges
 
 
-def _layer_assignment(state: FoldState) -> np.ndarray:
+def layer_assignment(state: FoldState) -> np.ndarray:
     """Assignment the layer solver sees: M/V for folded edges, F for flat ones, B outline."""
     a = np.where(state.alpha > 0, "V", np.where(state.alpha < 0, "M", "F")).astype("<U1")
     a[state.cp.edges_assignment == "B"] = "B"

@@ -44,10 +44,10 @@ import numpy as np
 from .linefold import (
     ON_LINE_RTOL,
     LineFoldOutcome,
-    _geometry,
-    _layer_assignment,
-    _reflect,
+    geometry_of,
+    layer_assignment,
     line_through,
+    reflect_moving,
     select_moving,
 )
 from .reasons import Attribution, Reason
@@ -259,20 +259,15 @@ def reverse_fold(
     _spread_sides(state, moving, side)
 
     # Motion: reflect M across L.
-    r, t = _reflect(n, d)
-    mats = state.faces_matrix.copy()
-    trans = state.faces_translation.copy()
-    mats[moving] = r @ mats[moving]
-    trans[moving] = trans[moving] @ r.T + t
-    moved = state.evolve(faces_matrix=mats, faces_translation=trans)
+    moved = reflect_moving(state, moving, n, d)
 
     was_folded = np.abs(state.alpha[hinges]) >= 180.0 - 1e-9
-    assign = _layer_assignment(state)
+    assign = layer_assignment(state)
     assign[hinges[~was_folded]] = "U"
     assign[hinges[was_folded]] = "F"
     assign[spine.edges] = np.where(state.alpha[spine.edges] > 0, "M", "V")
     try:
-        problem = build_layer_problem(cp, _geometry(moved), assign)
+        problem = build_layer_problem(cp, geometry_of(moved), assign)
     except ValueError as exc:  # degenerate (sliver) geometry: a typed answer, not a crash
         return LineFoldOutcome(
             False,

@@ -20,7 +20,7 @@ from test_reverse import bird_base_state, crane_steps, edge_between, face_at
 from fold_env.cp import load
 from fold_env.sim.layers import LayerSolver, build_layer_problem
 from fold_env.sim.level0 import Level0Sim
-from fold_env.sim.linefold import _geometry, _layer_assignment
+from fold_env.sim.linefold import geometry_of, layer_assignment
 from fold_env.sim.program import LineStep as S
 from fold_env.sim.program import folded_image, run_line_program
 from fold_env.sim.reasons import Reason
@@ -110,7 +110,7 @@ def checked(program: list[S], start: FoldState | None = None):  # type: ignore[n
 
 
 def layer_count(state: FoldState) -> int:
-    problem = build_layer_problem(state.cp, _geometry(state), _layer_assignment(state))
+    problem = build_layer_problem(state.cp, geometry_of(state), layer_assignment(state))
     return LayerSolver(problem).solve(count_limit=None).count
 
 
