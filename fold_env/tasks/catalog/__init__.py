@@ -1,0 +1,1 @@
+"""One module per OrigamiCode category; each defines ``CATEGORY``."""
