@@ -1,0 +1,342 @@
+"""The data engine: expert and counterfactual transitions labelled by Level-0 (SPEC §6).
+
+``generate(out_dir, config)`` writes a dataset directory:
+
+* ``manifest.json`` — the config, the plan (which instances go in which shard), and for
+  every finished shard its file name, transition count and SHA-256;
+* ``shard-00000.npz`` … — compressed numpy archives (no pickles: loaded with
+  ``allow_pickle=False``), one per group of instances.
+
+**Plan.** Training instances (``split="train"``) are taken in a seeded order that
+round-robins over categories, until the expected number of transitions (steps × (1 +
+perturbation kinds that apply), counted from the line-mode programs, which need no
+folding) reaches ``target_transitions``; they are cut into shards of
+``instances_per_shard``. The plan depends only on the registry and the config.
+
+**Shard.** For each instance: build it (replay + ground), then for every expert step k
+record the expert transition (s_k, a_k) and every perturbation of
+:func:`~fold_env.dataengine.perturb.perturbations`, each labelled by
+:meth:`Level0Sim.step` (valid, reason, attribution, affected-edge mask, next state).
+
+**Deterministic, resumable, parallel.** Every random choice is seeded by (seed, instance,
+step, kind), so a shard's bytes do not depend on which process made it or when; a shard
+whose file exists with the manifest's checksum is not made again; shards run in a process
+pool (``workers``) or as Ray tasks (``backend="ray"``, needs the ``ray`` extra). Files are
+written atomically, the manifest after every finished shard.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import json
+import time
+from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..cp.io.atomic import atomic_write_bytes, atomic_write_text
+from ..sim.actions import FoldAction
+from ..sim.level0 import Level0Sim
+from ..sim.reasons import Reason
+from ..tasks.build import TaskBuildError
+from ..tasks.registry import get_category
+from ..tasks.suite import get_instance, list_instances, parse_instance_id
+from .perturb import KINDS, perturbations, rng_for
+
+__all__ = ["FORMAT_VERSION", "REASONS", "DataConfig", "generate", "make_plan", "make_shard"]
+
+FORMAT_VERSION = 1
+#: Reason codes by index, as stored in the shards' ``reason`` column.
+REASONS: tuple[str, ...] = tuple(r.value for r in Reason)
+#: Transition kinds by index, as stored in the ``kind`` column (0 = expert).
+KIND_NAMES: tuple[str, ...] = ("expert", *KINDS)
+
+
+@dataclass(frozen=True)
+class DataConfig:
+    """Everything that decides a dataset's content (stored in its manifest)."""
+
+    target_transitions: int = 76_000
+    seed: int = 0
+    split: str = "train"
+    instances_per_shard: int = 16
+    categories: tuple[str, ...] = ()  # empty: all
+
+    def to_dict(self) -> dict[str, Any]:
+        d = asdict(self)
+        d["categories"] = list(self.categories)
+        return d
+
+
+# ----------------------------------------------------------------------------- plan
+def _expected(iid: str) -> int:
+    cat, setting, _ = parse_instance_id(iid)
+    steps = len(cat.program(setting))
+    return steps * (1 + len(KINDS))  # an upper bound; kinds that do not apply drop out
+
+
+def make_plan(config: DataConfig) -> list[list[str]]:
+    """The instance ids of every shard (see the module docstring)."""
+    ids = list_instances(split=config.split)
+    if config.categories:
+        for c in config.categories:
+            get_category(c)  # unknown names raise KeyError
+        ids = [i for i in ids if i.split("/")[0] in config.categories]
+    by_cat: dict[str, list[str]] = {}
+    for iid in ids:
+        by_cat.setdefault(iid.split("/")[0], []).append(iid)
+    for name, lst in by_cat.items():
+        order = rng_for(config.seed, "plan", name).permutation(len(lst))
+        by_cat[name] = [lst[i] for i in order]
+    chosen: list[str] = []
+    total = 0
+    queues = list(by_cat.values())
+    while total < config.target_transitions and any(queues):
+        for q in queues:
+            if q and total < config.target_transitions:
+                iid = q.pop(0)
+                chosen.append(iid)
+                total += _expected(iid)
+    n = config.instances_per_shard
+    return [chosen[i : i + n] for i in range(0, len(chosen), n)]
+
+
+# ----------------------------------------------------------------------------- shards
+class _Columns:
+    """Growing columns of one shard; variable-length fields in CSR form (values + offsets)."""
+
+    def __init__(self) -> None:
+        self.scalar: dict[str, list[Any]] = {
+            k: []
+            for k in (
+                "instance",
+                "step",
+                "kind",
+                "action",
+                "valid",
+                "reason",
+                "psi",
+                "flipped",
+                "t",
+                "next_psi",
+                "next_flipped",
+            )
+        }
+        self.ragged: dict[str, list[np.ndarray]] = {
+            k: []
+            for k in (
+                "alpha",
+                "rho",
+                "next_alpha",
+                "next_rho",
+                "mask",
+                "attr_vertices",
+                "attr_edges",
+                "attr_faces",
+            )
+        }
+
+    def add(self, inst_idx: int, k: int, kind: int, state: Any, action: FoldAction, r: Any) -> None:
+        s = self.scalar
+        s["instance"].append(inst_idx)
+        s["step"].append(k)
+        s["kind"].append(kind)
+        s["action"].append(action.to_vector())
+        s["valid"].append(bool(r.valid))
+        s["reason"].append(REASONS.index(r.reason.value))
+        s["psi"].append(state.psi)
+        s["flipped"].append(bool(state.flipped))
+        s["t"].append(state.t)
+        s["next_psi"].append(r.next_state.psi)
+        s["next_flipped"].append(bool(r.next_state.flipped))
+        g = self.ragged
+        g["alpha"].append(state.alpha.astype(np.float32))
+        g["rho"].append(state.rho.astype(np.float32))
+        g["next_alpha"].append(r.next_state.alpha.astype(np.float32))
+        g["next_rho"].append(r.next_state.rho.astype(np.float32))
+        g["mask"].append(np.asarray(r.mask, dtype=bool))
+        att = r.info["attribution"]
+        g["attr_vertices"].append(np.asarray(att["vertices"], dtype=np.int32))
+        g["attr_edges"].append(np.asarray(att["edges"], dtype=np.int32))
+        g["attr_faces"].append(np.asarray(att["faces"], dtype=np.int32))
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        out: dict[str, np.ndarray] = {}
+        dtypes = {"action": np.int32, "valid": bool, "flipped": bool, "next_flipped": bool}
+        for k, v in self.scalar.items():
+            out[k] = np.asarray(v, dtype=dtypes.get(k, np.int32))
+        for k, parts in self.ragged.items():
+            lengths = np.array([len(p) for p in parts], dtype=np.int64)
+            out[f"{k}_offsets"] = np.concatenate([[0], np.cumsum(lengths)])
+            dt = parts[0].dtype if parts else np.float32
+            out[k] = np.concatenate(parts) if parts else np.zeros(0, dtype=dt)
+        return out
+
+
+def make_shard(ids: list[str], seed: int) -> tuple[bytes, int, dict[str, int]]:
+    """The shard's ``.npz`` bytes, its transition count and counts per kind/validity."""
+    sim = Level0Sim()
+    cols = _Columns()
+    cps: dict[str, list[np.ndarray]] = {"coords": [], "edges": [], "assign": [], "faces": []}
+    stats: dict[str, int] = {}
+    kept_ids: list[str] = []
+    for iid in ids:
+        try:
+            inst = get_instance(iid)
+        except TaskBuildError:
+            stats["build_failed"] = stats.get("build_failed", 0) + 1
+            continue
+        idx = len(kept_ids)
+        kept_ids.append(iid)
+        cp = inst.cp
+        cps["coords"].append(np.asarray(cp.vertices_coords, dtype=np.float64))
+        cps["edges"].append(np.asarray(cp.edges_vertices, dtype=np.int32))
+        cps["assign"].append(np.frombuffer("".join(cp.edges_assignment).encode(), dtype=np.uint8))
+        faces = [np.asarray(f, dtype=np.int32) for f in cp.faces_vertices]
+        cps["faces"].append(np.concatenate([[len(faces)], [len(f) for f in faces], *faces]))
+        acts = inst.actions
+        for k, a in enumerate(acts):
+            s = inst.states[k]
+            r = sim.step(cp, s, a)
+            cols.add(idx, k, 0, s, a, r)
+            stats["expert"] = stats.get("expert", 0) + 1
+            for kind, b, at_next in perturbations(cp, acts, k, seed=seed, instance=iid):
+                base = s
+                if at_next:
+                    first = sim.step(cp, s, acts[k + 1])
+                    if not first.valid:
+                        continue
+                    base = first.next_state
+                rb = sim.step(cp, base, b)
+                cols.add(idx, k, KIND_NAMES.index(kind), base, b, rb)
+                key = f"{kind}:{'valid' if rb.valid else 'invalid'}"
+                stats[key] = stats.get(key, 0) + 1
+    arrays = cols.arrays()
+    arrays["instance_ids"] = np.array(kept_ids, dtype=np.str_)
+    for name, parts in cps.items():
+        lengths = np.array([len(p) for p in parts], dtype=np.int64)
+        arrays[f"cp_{name}_offsets"] = np.concatenate([[0], np.cumsum(lengths)])
+        arrays[f"cp_{name}"] = np.concatenate(parts) if parts else np.zeros(0)
+    buf = io.BytesIO()
+    np.savez_compressed(buf, **arrays)
+    return buf.getvalue(), len(arrays["kind"]), stats
+
+
+def _shard_task(args: tuple[list[str], int]) -> tuple[bytes, int, dict[str, int]]:
+    return make_shard(*args)
+
+
+# ----------------------------------------------------------------------------- driver
+@dataclass
+class GenerateReport:
+    out_dir: str
+    shards: int
+    made: int
+    skipped: int
+    transitions: int
+    seconds: float
+    stats: dict[str, int] = field(default_factory=dict)
+
+
+def _sha256(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()
+
+
+def generate(
+    out_dir: str | Path,
+    config: DataConfig = DataConfig(),
+    *,
+    workers: int = 1,
+    backend: str = "process",
+    progress: Callable[[int, int], None] | None = None,
+) -> GenerateReport:
+    """Make (or finish) the dataset in ``out_dir``; see the module docstring."""
+    t0 = time.perf_counter()
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    plan = make_plan(config)
+    mpath = out / "manifest.json"
+    manifest: dict[str, Any] = {
+        "format": FORMAT_VERSION,
+        "config": config.to_dict(),
+        "reasons": list(REASONS),
+        "kinds": list(KIND_NAMES),
+        "plan": plan,
+        "shards": {},
+    }
+    if mpath.exists():
+        old = json.loads(mpath.read_text())
+        if old.get("config") != manifest["config"] or old.get("plan") != plan:
+            raise ValueError(
+                f"{out} holds a dataset made with another config or plan; use a new directory"
+            )
+        manifest["shards"] = old.get("shards", {})
+    todo = []
+    for i in range(len(plan)):
+        name = f"shard-{i:05d}.npz"
+        entry = manifest["shards"].get(name)
+        path = out / name
+        if entry and path.exists() and _sha256(path.read_bytes()) == entry["sha256"]:
+            continue
+        todo.append(i)
+    skipped = len(plan) - len(todo)
+
+    def finish(i: int, data: bytes, n: int, stats: dict[str, int]) -> None:
+        name = f"shard-{i:05d}.npz"
+        atomic_write_bytes(out / name, data)
+        manifest["shards"][name] = {"transitions": n, "sha256": _sha256(data), "stats": stats}
+        atomic_write_text(mpath, json.dumps(manifest, indent=1, sort_keys=True))
+        if progress is not None:
+            progress(len(manifest["shards"]), len(plan))
+
+    atomic_write_text(mpath, json.dumps(manifest, indent=1, sort_keys=True))
+    if backend == "ray":
+        _run_ray(plan, todo, config.seed, finish)
+    elif workers <= 1:
+        for i in todo:
+            finish(i, *make_shard(plan[i], config.seed))
+    else:
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            futs = {pool.submit(_shard_task, (plan[i], config.seed)): i for i in todo}
+            for fut in as_completed(futs):
+                finish(futs[fut], *fut.result())
+    total_stats: dict[str, int] = {}
+    for entry in manifest["shards"].values():
+        for k, v in entry["stats"].items():
+            total_stats[k] = total_stats.get(k, 0) + v
+    return GenerateReport(
+        out_dir=str(out),
+        shards=len(plan),
+        made=len(todo),
+        skipped=skipped,
+        transitions=sum(e["transitions"] for e in manifest["shards"].values()),
+        seconds=time.perf_counter() - t0,
+        stats=total_stats,
+    )
+
+
+def _run_ray(
+    plan: list[list[str]],
+    todo: list[int],
+    seed: int,
+    finish: Callable[[int, bytes, int, dict[str, int]], None],
+) -> None:
+    try:
+        import ray
+    except ImportError as exc:  # pragma: no cover - depends on the extra
+        raise RuntimeError(
+            "--backend ray needs the 'ray' extra: pip install 'learn2fold[ray]'"
+        ) from exc
+    if not ray.is_initialized():
+        ray.init(ignore_reinit_error=True, include_dashboard=False, log_to_driver=False)
+    remote = ray.remote(make_shard)
+    pending = {remote.remote(plan[i], seed): i for i in todo}
+    while pending:
+        done, _ = ray.wait(list(pending), num_returns=1)
+        ref = done[0]
+        finish(pending.pop(ref), *ray.get(ref))

@@ -1,0 +1,114 @@
+"""Verify OrigamiCode instances: build, replay the token program, check every state.
+
+:func:`verify_instance` rebuilds an instance from its category (line-mode replay and
+grounding, :func:`~fold_env.tasks.build.build_instance`), then replays the grounded token
+program on G* with :meth:`Level0Sim.step` from the unfolded start: every step must be
+valid, every state must pass the from-scratch :func:`~fold_env.sim.verify.verify_state`,
+and the last state must equal the target. It also returns the instance's *sequence key*
+(a hash of the canonical CP with its labels and of the token program), by which
+duplicates are found: two instances with the same key are the same (CP, program) pair.
+
+:func:`verify_suite` runs it over many ids, in parallel over processes when asked.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import time
+from collections.abc import Iterable, Iterator
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from ..sim.level0 import Level0Sim
+from ..sim.verify import verify_state
+from .build import TaskBuildError, build_instance
+from .suite import parse_instance_id
+from .types import TaskInstance
+
+__all__ = ["InstanceReport", "sequence_key", "verify_instance", "verify_suite"]
+
+
+@dataclass
+class InstanceReport:
+    id: str
+    category: str
+    tier: str
+    ok: bool
+    steps: int = 0
+    ops: list[str] = field(default_factory=list)
+    failed_step: int | None = None
+    reason: str = ""
+    message: str = ""
+    key: str = ""
+    n_edges: int = 0
+    n_faces: int = 0
+    seconds: float = 0.0
+
+    def to_dict(self) -> dict[str, object]:
+        return asdict(self)
+
+
+def sequence_key(inst: TaskInstance) -> str:
+    """A hash of (canonical CP with labels, token program): equal keys = duplicates."""
+    cp = inst.cp
+    h = hashlib.sha256()
+    h.update(np.round(np.asarray(cp.vertices_coords), 9).tobytes())
+    h.update(np.asarray(cp.edges_vertices, dtype=np.int64).tobytes())
+    h.update("".join(cp.edges_assignment).encode())
+    h.update("|".join(a.to_text() for a in inst.actions).encode())
+    return h.hexdigest()[:32]
+
+
+def verify_instance(iid: str, *, sim: Level0Sim | None = None) -> InstanceReport:
+    """Build and independently replay one instance (see the module docstring)."""
+    t0 = time.perf_counter()
+    sim = sim or Level0Sim()
+    cat, setting, g = parse_instance_id(iid)
+    rep = InstanceReport(id=iid, category=cat.name, tier=cat.tier, ok=False)
+    try:
+        inst = build_instance(cat, setting, g, sim=sim)
+    except TaskBuildError as exc:
+        rep.failed_step, rep.reason, rep.message = exc.step, "build", str(exc)
+        rep.seconds = time.perf_counter() - t0
+        return rep
+    rep.steps, rep.n_edges, rep.n_faces = inst.n_steps, inst.cp.n_edges, inst.cp.n_faces
+    rep.ops = sorted({a.op.value for a in inst.actions})
+    state = inst.start
+    for k, action in enumerate(inst.actions):
+        result = sim.step(inst.cp, state, action)
+        if not result.valid:
+            rep.failed_step, rep.reason = k, result.reason.value
+            rep.message = f"token step {k} ({action.to_text()}) is invalid"
+            break
+        state = result.next_state
+        check = verify_state(state)
+        if not check.valid:
+            rep.failed_step, rep.reason = k, check.reason.value
+            rep.message = f"state after token step {k} fails the from-scratch check"
+            break
+    else:
+        if state.evolve(t=0).key != inst.target.evolve(t=0).key:
+            rep.reason, rep.message = "target", "the token program does not reach the target"
+        else:
+            rep.ok = True
+            rep.key = sequence_key(inst)
+    rep.seconds = time.perf_counter() - t0
+    return rep
+
+
+def _one(iid: str) -> InstanceReport:
+    return verify_instance(iid)
+
+
+def verify_suite(ids: Iterable[str], *, workers: int = 1) -> Iterator[InstanceReport]:
+    """Reports for ``ids`` in order; ``workers > 1`` uses that many processes."""
+    ids = list(ids)
+    if workers <= 1:
+        sim = Level0Sim()
+        for iid in ids:
+            yield verify_instance(iid, sim=sim)
+        return
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        yield from pool.map(_one, ids, chunksize=8)

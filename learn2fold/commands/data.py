@@ -1,0 +1,118 @@
+"""``learn2fold data generate OUT [--transitions N] [--seed S] [--workers W] [--backend B]``.
+
+Make (or finish) a data-engine dataset in the directory OUT: expert transitions of the
+training programs plus counterfactual perturbations, each labelled by Level-0
+(:mod:`fold_env.dataengine.engine`). Running it again on the same directory with the
+same options makes only the missing shards (resumable); another config in a used
+directory is refused (exit 2). ``data stats OUT`` prints the per-kind validity and reasons.
+
+Exit status: 0 done, 2 bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections import Counter
+from pathlib import Path
+
+from fold_env.dataengine.engine import DataConfig, generate
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "data",
+        help="the data engine: labelled expert and counterfactual transitions",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    dsub = p.add_subparsers(dest="data_command", metavar="SUBCOMMAND", required=True)
+    g = dsub.add_parser("generate", help="make or finish a dataset")
+    g.add_argument("out", help="dataset directory")
+    g.add_argument("--transitions", type=int, default=DataConfig.target_transitions)
+    g.add_argument("--seed", type=int, default=0)
+    g.add_argument("--split", default="train", choices=["train", "test", "test_ood"])
+    g.add_argument(
+        "--shard-size", type=int, default=DataConfig.instances_per_shard, help="instances per shard"
+    )
+    g.add_argument("--category", action="append", default=[], help="only these categories")
+    g.add_argument("--workers", type=int, default=1)
+    g.add_argument("--backend", choices=["process", "ray"], default="process")
+    g.add_argument("--no-progress", action="store_true")
+    g.set_defaults(run=run_generate)
+    s = dsub.add_parser("stats", help="validity and reasons per perturbation kind")
+    s.add_argument("out", help="dataset directory")
+    s.add_argument("--json", action="store_true")
+    s.set_defaults(run=run_stats)
+
+
+def run_generate(args: argparse.Namespace) -> int:
+    config = DataConfig(
+        target_transitions=args.transitions,
+        seed=args.seed,
+        split=args.split,
+        instances_per_shard=args.shard_size,
+        categories=tuple(args.category),
+    )
+    bar = None
+    progress = None
+    if not args.no_progress:
+        from tqdm import tqdm
+
+        bar = tqdm(unit="shard", file=sys.stderr)
+
+        def progress(done: int, total: int) -> None:
+            bar.total = total
+            bar.n = done
+            bar.refresh()
+
+    try:
+        rep = generate(
+            args.out, config, workers=args.workers, backend=args.backend, progress=progress
+        )
+    except (ValueError, KeyError) as exc:
+        print(f"learn2fold data generate: error: {exc}", file=sys.stderr)
+        return 2
+    finally:
+        if bar is not None:
+            bar.close()
+    print(
+        f"{rep.out_dir}: {rep.transitions} transitions in {rep.shards} shards "
+        f"({rep.made} made, {rep.skipped} already there) in {rep.seconds:.1f} s"
+    )
+    return 0
+
+
+def run_stats(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    root = Path(args.out)
+    mpath = root / "manifest.json"
+    if not mpath.exists():
+        print(f"learn2fold data stats: error: {root} has no manifest.json", file=sys.stderr)
+        return 2
+    manifest = json.loads(mpath.read_text())
+    kinds, reasons = manifest["kinds"], manifest["reasons"]
+    per_kind: dict[str, Counter] = {k: Counter() for k in kinds}
+    reason_hist: Counter = Counter()
+    for name in sorted(manifest["shards"]):
+        with np.load(root / name, allow_pickle=False) as z:
+            for kind, valid, reason in zip(z["kind"], z["valid"], z["reason"], strict=True):
+                per_kind[kinds[kind]]["valid" if valid else "invalid"] += 1
+                reason_hist[reasons[reason]] += 1
+    out = {
+        "transitions": sum(sum(c.values()) for c in per_kind.values()),
+        "kinds": {k: dict(c) for k, c in per_kind.items() if c},
+        "reasons": dict(reason_hist.most_common()),
+    }
+    if args.json:
+        print(json.dumps(out, indent=2))
+        return 0
+    print(f"{out['transitions']} transitions")
+    for k, c in out["kinds"].items():
+        n = c.get("valid", 0) + c.get("invalid", 0)
+        print(f"  {k:<12} {n:>7}  valid {c.get('valid', 0) / n:6.1%}")
+    for r, n in out["reasons"].items():
+        print(f"  reason {r:<18} {n:>7}")
+    return 0
