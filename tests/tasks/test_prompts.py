@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from fold_env.tasks import get_category, parse_instance_id
-from fold_env.tasks import prompts as P
+from fold_env.tasks import prompts as prompt_sets
 from fold_env.tasks.prompts import N_TEST_PROMPTS, N_VAL_PROMPTS, TEMPLATES, instance_prompts
 from fold_env.tasks.suite import instance_split
 
@@ -23,12 +23,12 @@ def test_phrasings_say_the_noun_the_words_and_the_orientation() -> None:
 
 
 def test_test_prompts_are_deterministic_and_come_from_held_out_instances() -> None:
-    a, b = P.test_prompts(), P.test_prompts()
+    a, b = prompt_sets.test_prompts(), prompt_sets.test_prompts()
     assert [p.id for p in a] == [p.id for p in b]
     assert len(a) <= N_TEST_PROMPTS and len({p.id for p in a}) == len(a)
     for p in a[:: max(1, len(a) // 100)]:
         cat, setting, g = parse_instance_id(p.instance)
         assert instance_split(cat, setting, g) in ("test", "test_ood")
-    val = P.validation_prompts()
+    val = prompt_sets.validation_prompts()
     assert [p.id for p in val] == [p.id for p in a[: len(val)]]
     assert len(val) == min(N_VAL_PROMPTS, len(a))

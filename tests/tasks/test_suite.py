@@ -38,7 +38,7 @@ def test_ids_are_unique_and_parse_back() -> None:
 def test_splits_partition_the_suite_and_hold_out_ood_values() -> None:
     ids = list_instances()
     parts = {s: list_instances(split=s) for s in SPLITS}
-    assert sorted(sum(parts.values(), [])) == sorted(ids)
+    assert sorted(i for p in parts.values() for i in p) == sorted(ids)
     for cat in all_categories():
         for setting in cat.settings():
             for g in SYMMETRY_NAMES:
