@@ -205,6 +205,7 @@ def make_shard(ids: list[str], seed: int) -> tuple[bytes, int, dict[str, int]]:
             r = sim.step(cp, s, a)
             cols.add(idx, k, 0, s, a, r)
             stats["expert"] = stats.get("expert", 0) + 1
+            stats[f"reason:{r.reason.value}"] = stats.get(f"reason:{r.reason.value}", 0) + 1
             for kind, b, at_next in perturbations(cp, acts, k, seed=seed, instance=iid):
                 base = s
                 if at_next:
@@ -214,8 +215,11 @@ def make_shard(ids: list[str], seed: int) -> tuple[bytes, int, dict[str, int]]:
                     base = first.next_state
                 rb = sim.step(cp, base, b)
                 cols.add(idx, k, KIND_NAMES.index(kind), base, b, rb)
-                key = f"{kind}:{'valid' if rb.valid else 'invalid'}"
-                stats[key] = stats.get(key, 0) + 1
+                for key in (
+                    f"{kind}:{'valid' if rb.valid else 'invalid'}",
+                    f"reason:{rb.reason.value}",
+                ):
+                    stats[key] = stats.get(key, 0) + 1
     arrays = cols.arrays()
     arrays["instance_ids"] = np.array(kept_ids, dtype=np.str_)
     for name, parts in cps.items():

@@ -1,0 +1,174 @@
+"""OrigamiCode at full scale: verify every instance, generate the default dataset.
+
+    python benchmarks/origamicode.py verify [--workers 2] [--write]
+    python benchmarks/origamicode.py data [--workers 2] [--transitions 76000] [--write]
+
+``verify`` builds and replays every instance of the suite (as ``learn2fold tasks verify``
+does on a sample in CI) and writes ``docs/dataset.md``'s suite tables (per category and
+tier: instances, valid, distinct sequences, steps per program, ops used, build time) and a
+"Full verification" section in ``docs/benchmarks.md``. ``data`` generates the default
+dataset into a temporary directory (fresh: nothing reused), times it, and writes the
+per-kind validity and reasons tables into ``docs/dataset.md`` and the time into
+``docs/benchmarks.md`` (target: 76,000 transitions in ≤ 5 minutes on the 2-core machine).
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+import sys
+import tempfile
+import time
+from collections import Counter, defaultdict
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+import numpy as np
+
+from benchmarks.report import write_section
+from fold_env.cp.io.atomic import atomic_write_text
+from fold_env.dataengine.engine import DataConfig, generate
+from fold_env.tasks import all_categories, list_instances
+from fold_env.tasks.prompts import test_prompts
+from fold_env.tasks.verify import verify_suite
+
+DATASET_DOC = Path(__file__).resolve().parents[1] / "docs" / "dataset.md"
+DATASET_HEADER = """# OrigamiCode dataset statistics
+
+Produced by `python benchmarks/origamicode.py verify --write` (the suite) and
+`python benchmarks/origamicode.py data --write` (the default data-engine dataset); every
+figure is computed from a fresh build, none is typed in.
+"""
+
+
+def _dataset_section(name: str, body: str) -> None:
+    text = DATASET_DOC.read_text() if DATASET_DOC.exists() else DATASET_HEADER
+    section = f"<!-- begin {name} -->\n## {name}\n\n{body.strip()}\n<!-- end {name} -->\n"
+    pat = re.compile(rf"<!-- begin {re.escape(name)} -->.*?<!-- end {re.escape(name)} -->\n", re.S)
+    text = (
+        pat.sub(lambda _: section, text) if pat.search(text) else text.rstrip() + "\n\n" + section
+    )
+    atomic_write_text(DATASET_DOC, text)
+
+
+def run_verify(args: argparse.Namespace) -> int:
+    ids = list_instances()
+    t0 = time.perf_counter()
+    reps = []
+    for k, r in enumerate(verify_suite(ids, workers=args.workers)):
+        reps.append(r)
+        if k % 200 == 0:
+            print(f"{k}/{len(ids)} {time.perf_counter() - t0:.0f} s", file=sys.stderr)
+    wall = time.perf_counter() - t0
+    rows = []
+    tier_rows: dict[str, Counter] = defaultdict(Counter)
+    for cat in all_categories():
+        rs = [r for r in reps if r.category == cat.name]
+        ok = [r for r in rs if r.ok]
+        keys = {r.key for r in ok}
+        steps = [r.steps for r in ok] or [0]
+        ops = sorted({o for r in ok for o in r.ops})
+        ms = 1e3 * np.median([r.seconds for r in rs]) if rs else 0.0
+        ood = sum(1 for i in list_instances(category=cat.name, split="test_ood"))
+        rows.append(
+            f"| {cat.name} | {cat.tier} | {cat.final} | {len(rs)} | {len(ok)} | {len(keys)} | "
+            f"{ood} | {min(steps)}–{max(steps)} ({np.mean(steps):.1f}) | {', '.join(ops)} | "
+            f"{ms:.0f} |"
+        )
+        t = tier_rows[cat.tier]
+        t["categories"] += 1
+        t["instances"] += len(rs)
+        t["valid"] += len(ok)
+        t["distinct"] += len(keys)
+    failed = [r for r in reps if not r.ok]
+    distinct = len({r.key for r in reps if r.ok})
+    prompts = test_prompts()
+    body = (
+        "| category | tier | final | instances | valid | distinct | OOD | steps min–max (mean) "
+        "| ops | median build+verify ms |\n|---|---|---|---|---|---|---|---|---|---|\n"
+        + "\n".join(rows)
+        + "\n\n| tier | categories | instances | valid | distinct |\n|---|---|---|---|---|\n"
+        + "\n".join(
+            f"| {t} | {c['categories']} | {c['instances']} | {c['valid']} | {c['distinct']} |"
+            for t, c in tier_rows.items()
+        )
+        + f"\n\nTotal: {len(reps)} instances, {len(reps) - len(failed)} valid, {distinct} "
+        f"distinct (canonical CP, token program) sequences, "
+        f"{len(reps) - len(failed) - distinct} duplicates removed; {len(prompts)} test prompts "
+        f"(target 3,840), {min(1150, len(prompts))} validation prompts.\n"
+        + "".join(f"\n- FAIL `{r.id}`: {r.reason}: {r.message}" for r in failed[:30])
+    )
+    print(body)
+    if args.write:
+        _dataset_section("Suite", body)
+        write_section(
+            "OrigamiCode full verification",
+            f"| instances | valid | distinct | workers | wall s |\n|---|---|---|---|---|\n"
+            f"| {len(reps)} | {len(reps) - len(failed)} | {distinct} | {args.workers} | "
+            f"{wall:.0f} |",
+            command=f"python benchmarks/origamicode.py verify --workers {args.workers} --write",
+        )
+    return 1 if failed else 0
+
+
+def run_data(args: argparse.Namespace) -> int:
+    config = DataConfig(target_transitions=args.transitions)
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        rep = generate(tmp, config, workers=args.workers)
+        wall = time.perf_counter() - t0
+        stats = rep.stats
+    kinds: dict[str, Counter] = defaultdict(Counter)
+    reasons: Counter = Counter()
+    for key, n in stats.items():
+        if key == "expert":
+            kinds["expert"]["valid"] += n
+        elif key.startswith("reason:"):
+            reasons[key.removeprefix("reason:")] += n
+        elif ":" in key:
+            kind, verdict = key.split(":")
+            kinds[kind][verdict] += n
+    body = (
+        "| kind | transitions | valid | invalid | valid share |\n|---|---|---|---|---|\n"
+        + "\n".join(
+            f"| {k} | {c['valid'] + c['invalid']} | {c['valid']} | {c['invalid']} | "
+            f"{c['valid'] / max(1, c['valid'] + c['invalid']):.1%} |"
+            for k, c in kinds.items()
+        )
+        + "\n\n| reason | transitions |\n|---|---|\n"
+        + "\n".join(f"| {r} | {n} |" for r, n in reasons.most_common())
+        + f"\n\n{rep.transitions} transitions in {rep.shards} shards (seed {config.seed})."
+    )
+    print(body)
+    print(f"{rep.transitions} transitions in {wall:.1f} s with {args.workers} workers")
+    if args.write:
+        _dataset_section("Default dataset: perturbation kinds", body)
+        write_section(
+            "Data engine",
+            f"| transitions | shards | workers | wall s | target |\n|---|---|---|---|---|\n"
+            f"| {rep.transitions} | {rep.shards} | {args.workers} | {wall:.0f} | "
+            f"76,000 in ≤ 300 s ({'met' if wall <= 300 else 'not met'}) |",
+            command=f"python benchmarks/origamicode.py data --workers {args.workers} --write",
+        )
+    return 0
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__)
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    v = sub.add_parser("verify")
+    v.add_argument("--workers", type=int, default=2)
+    v.add_argument("--write", action="store_true")
+    v.set_defaults(run=run_verify)
+    d = sub.add_parser("data")
+    d.add_argument("--workers", type=int, default=2)
+    d.add_argument("--transitions", type=int, default=76_000)
+    d.add_argument("--write", action="store_true")
+    d.set_defaults(run=run_data)
+    args = ap.parse_args()
+    return args.run(args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
