@@ -25,7 +25,8 @@ Geometric definition (paper = CP frame; see ``docs/ops.md``):
    flips); the first solution is taken. None → ``no_layer_order`` with the solver's faces.
 4. **Creases.** Changed edges get α = ±180 (V / M) or 0 (F); a U crease the sense its
    faces' order gives it (V iff the second face lies on the first face's front side, the
-   simple fold's rule); ρ is kept (already 1).
+   simple fold's rule); ρ becomes max(ρ, |α|/180) (a collapse's creases are precreased
+   already; a token squash or petal may fold a new crease).
 
 The op changes nothing when it fails (typed :class:`~fold_env.sim.reasons.Reason`).
 """
@@ -41,7 +42,7 @@ from .linefold import LineFoldOutcome, geometry_of, layer_assignment
 from .reasons import Attribution, Reason
 from .state import FoldState
 
-__all__ = ["LABELS", "collapse", "edges_on_segment"]
+__all__ = ["LABELS", "collapse", "edges_on_segment", "refold"]
 
 #: Labels a crease change can take.
 LABELS = ("V", "M", "F", "U")
@@ -84,8 +85,6 @@ def collapse(
     from shapely import contains_xy
     from shapely.geometry import Polygon
 
-    from .layers import LayerSolver, build_layer_problem, check_orders
-
     cp = state.cp
     target = state.alpha.copy()
     changed: list[int] = []
@@ -123,7 +122,30 @@ def collapse(
             Reason.PRECONDITION,
             message=f"the hold point {tuple(hold)} is inside no face (off the paper or on a crease)",
         )
-    root = held[0]
+    return refold(state, target, root=held[0], hinges=edges, free=free, verify=verify)
+
+
+def refold(
+    state: FoldState,
+    target: np.ndarray,
+    *,
+    root: int,
+    hinges: np.ndarray,
+    free: np.ndarray | None = None,
+    verify: bool = True,
+) -> LineFoldOutcome:
+    """Steps 2–4 of the module docstring for a whole new crease-angle vector.
+
+    ``target``: the new α per edge (±180 folded, 0 flat, NaN for a U crease whose sense the
+    stacking decides); ``root``: the face that keeps its isometry; ``hinges``: the changed
+    edges (reported back); ``free``: the U edges. Shared by the line-mode collapse and the
+    token compound ops (:mod:`fold_env.sim.completion`), so both verify a crease change
+    the same way."""
+    from .layers import LayerSolver, build_layer_problem, check_orders
+
+    cp = state.cp
+    edges = np.asarray(hinges, dtype=np.int64)
+    free = np.zeros(0, dtype=np.int64) if free is None else np.asarray(free, dtype=np.int64)
 
     # 2. regions and isometries, re-anchored so the held face stays.
     geo = flat_geometry(cp, np.isnan(target) | (np.abs(target) >= 180.0 - 1e-9), root_face=root)
@@ -229,7 +251,8 @@ def collapse(
                 message=f"internal: the solver's order breaks a constraint ({bad[0].kind})",
                 moving=moving,
             )
-    new_state = moved.evolve(alpha=alpha, pairs=pairs, above=above)
+    rho = np.maximum(state.rho, np.abs(alpha) / 180.0)  # a new crease is remembered
+    new_state = moved.evolve(alpha=alpha, rho=rho, pairs=pairs, above=above)
     return LineFoldOutcome(True, Reason.OK, state=new_state, moving=moving, hinges=edges)
 
 

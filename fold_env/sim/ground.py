@@ -12,8 +12,12 @@ the program there:
    fold's seed edge is always one of its hinges): for each changed edge, side and scope,
    ``Level0Sim.step(G*, s*_k, action)`` is tried and the first action whose result equals
    s*_{k+1} (crease angles, crease memory, face isometries, layer order, view) is kept.
-   The order of trial is fixed (edge index, then left/right, then all/flap), so grounding
-   is deterministic; a step with no matching action is reported, never guessed.
+   The order of trial is fixed (edge index, then op — valley, mountain, unfold, inside
+   and outside reverse —, then left/right, then all/flap), so grounding is deterministic;
+   a step with no matching action is reported, never guessed;
+3. a step no line op reproduces is tried as a compound op (collapse, squash, petal,
+   rabbit_ear, sink; :mod:`fold_env.sim.completion`): the ops whose signature accepts the
+   step's change, seeded at each changed edge (edge index, then left/right).
 """
 
 from __future__ import annotations
@@ -25,9 +29,13 @@ import numpy as np
 from ..cp.canonical import IndexMap, canonicalize
 from ..cp.pattern import CreasePattern
 from .actions import FoldAction
+from .completion import COMPOUND_OPS, SIGNATURES, changes_between
 from .level0 import Level0Sim
 from .program import ProgramRun
 from .state import FoldState
+
+#: Reverse folds are tried after the simple folds (their token form is the same).
+_REVERSE_OPS = ("inside_reverse", "outside_reverse")
 
 __all__ = ["GroundedProgram", "GroundingError", "ground_program"]
 
@@ -119,17 +127,43 @@ def _find_action(
     changed_alpha = np.flatnonzero(target.alpha != state.alpha)
     changed_rho = np.flatnonzero(target.rho != state.rho)
     if len(changed_alpha):
-        edges, ops = changed_alpha, ("valley", "mountain", "unfold")
+        edges, ops = changed_alpha, ("valley", "mountain", "unfold", *_REVERSE_OPS)
     else:
         edges, ops = changed_rho, ("precrease",)
     for e in edges.tolist():
         for op in ops:
             for side in ("left", "right"):
                 for scope in ("all", "flap"):
-                    action = FoldAction.make(
-                        op, e, side, scope, None if op == "unfold" else 180.0, n_edges=cp.n_edges
-                    )
+                    angle = 180.0 if op in ("valley", "mountain", "precrease") else None
+                    action = FoldAction.make(op, e, side, scope, angle, n_edges=cp.n_edges)
                     result = sim.step(cp, state, action)
                     if result.valid and _same(result.next_state, target):
                         return action
+    if len(changed_alpha):
+        return _find_compound(sim, cp, state, target, changed_alpha)
+    return None
+
+
+def _find_compound(
+    sim: Level0Sim, cp: CreasePattern, state: FoldState, target: FoldState, edges: np.ndarray
+) -> FoldAction | None:
+    """A compound token op reproducing the step: only ops whose signature accepts the
+    step's crease change are tried, and only seeds whose kept face (the seed's face on the
+    side that does not move) keeps its isometry in the target — the completion holds that
+    face still, so no other seed can reproduce the step."""
+    change = changes_between(state, target.alpha)
+    ops = [op for op in COMPOUND_OPS if SIGNATURES[op](change)]
+    tol = 1e-9 * cp.scale
+    still = (np.abs(target.faces_matrix - state.faces_matrix).max(axis=(1, 2)) <= 1e-9) & (
+        np.abs(target.faces_translation - state.faces_translation).max(axis=1) <= tol
+    )
+    for op in ops:
+        for e in edges.tolist():
+            for side, kept in (("left", 1), ("right", 0)):
+                if not still[cp.edges_faces[e, kept]]:
+                    continue
+                action = FoldAction.make(op, e, side, "all", None, n_edges=cp.n_edges)
+                result = sim.step(cp, state, action)
+                if result.valid and _same(result.next_state, target):
+                    return action
     return None

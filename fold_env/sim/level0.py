@@ -18,10 +18,11 @@ How a token action picks its fold (see ``docs/ops.md``):
 * valley swings towards the viewer, mountain away; ``angle`` must be 180 for flat states.
 
 Implemented now: valley, mountain, precrease, unfold, inside_reverse, outside_reverse
-(:mod:`fold_env.sim.reverse`), turn_over, rotate, stop. The other compound ops and
-partial angles answer ``unsupported`` (a no-op) in token form until they land; in line
-mode, :meth:`Level0Sim.collapse_line` changes precreased creases at once (collapse,
-squash, petal: :mod:`fold_env.sim.compound`).
+(:mod:`fold_env.sim.reverse`), turn_over, rotate, stop, and the compound ops collapse,
+squash, petal, rabbit_ear, sink (scope ``all``) by minimal-change completion from the seed
+(:mod:`fold_env.sim.completion`). Partial angles answer ``unsupported`` (a no-op); in line
+mode, :meth:`Level0Sim.collapse_line` changes listed precreased creases at once
+(:mod:`fold_env.sim.compound`).
 """
 
 from __future__ import annotations
@@ -34,6 +35,7 @@ import numpy as np
 
 from ..cp.pattern import CreasePattern
 from .actions import ActionParseError, FoldAction, Op, Scope, Side
+from .completion import COMPOUND_OPS, complete
 from .linefold import LineFoldOutcome, flap_region, fold_along_line, line_through, side_of_faces
 from .reasons import Attribution, Reason
 from .reverse import reverse_fold
@@ -88,12 +90,35 @@ class Level0Sim:
             return self._valid(state, state.evolve(psi=psi, t=state.t + 1), None, t0)
         if op in (Op.VALLEY, Op.MOUNTAIN, Op.PRECREASE, Op.UNFOLD, *_REVERSE):
             return self._line_op(cp, state, act, t0)
+        if op in COMPOUND_OPS:
+            return self._compound_op(state, act, t0)
         return self._invalid(
             state,
             Reason.UNSUPPORTED,
             Attribution(message=f"{op} is not implemented in this version of Level-0"),
             t0,
         )
+
+    def _compound_op(self, state: FoldState, act: FoldAction, t0: float) -> StepResult:
+        """Token collapse, squash, petal, rabbit_ear, sink: minimal-change completion from
+        the seed (:mod:`fold_env.sim.completion`); the seed's other face stays."""
+        e = int(act.edge)  # type: ignore[arg-type]
+        if act.scope is Scope.FLAP:
+            return self._invalid(
+                state,
+                Reason.UNSUPPORTED,
+                Attribution(
+                    edges=(e,),
+                    message=f"{act.op} takes scope 'all' (the completion decides which "
+                    "layers move); scope 'flap' is not implemented",
+                ),
+                t0,
+            )
+        out = complete(state, e, act.op, act.side or Side.LEFT, verify=self.verify)
+        if not out.valid:
+            return self._invalid(state, out.reason, out.attribution, t0)
+        assert out.state is not None
+        return self._valid(state, out.state.evolve(t=state.t + 1), out, t0)
 
     def _line_op(
         self, cp: CreasePattern, state: FoldState, act: FoldAction, t0: float

@@ -1,0 +1,435 @@
+"""Token compound ops (collapse, squash, petal, rabbit_ear, sink): minimal-change completion.
+
+A token compound op names one *seed* crease; the simulator derives every other crease that
+changes with it by one rule (SPEC §3, ``docs/ops.md``), never by per-model code:
+
+1. **Values.** Every edge has a new crease value x ∈ {−180, 0, +180} (M, flat, V; paper
+   sense). Its *domain*: the outline keeps its value; a creased edge (ρ > 0) may take any
+   value; an uncreased edge (ρ = 0) stays flat for ``collapse`` (a collapse only uses
+   precreases) and may otherwise fold only to the sense the CP's label z₀ gives it (a new
+   crease of a squash, petal or rabbit ear is made where the pattern has one, with its
+   sense; an F or U label gives it nothing to fold to).
+2. **Cost.** d(x, z₀) is the distance of a value to the CP's label on the line
+   −180 … 0 … +180 (0 equal, 1 one step, 2 opposite sense; U labels are neutral). A
+   completion costs ``(Σ d(x'ₑ, z₀ₑ) − d(αₑ, z₀ₑ), #changed edges)``, compared
+   lexicographically: first how much closer to the CP's labels it brings the state, then
+   how few edges it changes. On a precreased square whose labels are the preliminary base,
+   a diagonal seed so gives the preliminary base (the six half-lines), not "fold in half
+   twice" (fewer edges, but two of them against the labels). On the final CP of a longer
+   program the labels are the last state's: the preliminary base's outer midline pieces
+   are F there (unfolded later by the petal folds) and cost 1 each, still less than any
+   other completion from a diagonal.
+3. **Propagation.** The seed must change (its values in cost order). Changes spread
+   through vertices: each interior vertex reached by a changed edge takes one local
+   assignment of all its edges (the decided ones kept) that folds flat on its own — even
+   number of folded creases, Kawasaki, and the exact crimp test (Maekawa and
+   big-little-big included, :func:`fold_env.cp.checks.single_vertex_flat_foldable`);
+   every newly changed edge brings its other end into the frontier. Vertices are visited
+   in the order they are reached, local assignments in cost order then by value, so the
+   search is deterministic; it is a branch and bound on the cost above (an undecided edge
+   can lower the cost at most by its best value). Edges no change reaches keep their value.
+4. **Signature.** Each op accepts a completion only if its changes have the op's shape
+   (:data:`SIGNATURES`, relative to the current state: which creases fold, unfold or flip,
+   on how many lines of the folded model, sharing a vertex or not).
+5. **Global check.** The best-cost candidate is refolded by
+   :func:`fold_env.sim.compound.refold`: the face on the seed's other side (not ``side``)
+   keeps its isometry, the geometry must close, a layer order must exist (old orders fixed
+   or preferred as in a line-mode collapse). A candidate that fails is dropped and the
+   search goes on with the next one.
+6. **Caps.** At most ``nodes`` local assignments and ``checks`` refolds are tried, and a
+   vertex may have at most ``vertex_options`` value combinations; past a cap the op fails
+   with ``precondition`` naming the vertices where the search stood (no best-so-far is
+   passed off as the minimum).
+
+The result is a :class:`~fold_env.sim.linefold.LineFoldOutcome`; on failure the state is
+untouched and the reason typed (``precondition`` with the vertices where no local
+assignment was left, or the refold's own reason for the best candidate).
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..cp.checks import DEFAULT_KAWASAKI_TOL_DEG, single_vertex_flat_foldable
+from .actions import Op, Side
+from .compound import refold
+from .linefold import LineFoldOutcome
+from .reasons import Attribution, Reason
+from .state import FoldState
+
+__all__ = [
+    "COMPOUND_OPS",
+    "SIGNATURES",
+    "Change",
+    "SearchLimits",
+    "changes_between",
+    "complete",
+]
+
+#: The token ops this module runs.
+COMPOUND_OPS: tuple[Op, ...] = (Op.COLLAPSE, Op.SQUASH, Op.PETAL, Op.RABBIT_EAR, Op.SINK)
+
+_TOL = float(np.radians(DEFAULT_KAWASAKI_TOL_DEG))
+
+
+@dataclass(frozen=True)
+class SearchLimits:
+    """Caps of the completion search (see the module docstring, step 6)."""
+
+    nodes: int = 20_000
+    checks: int = 24
+    vertex_options: int = 3**9
+
+
+@dataclass(frozen=True)
+class Change:
+    """What a crease change does relative to a state (the input of a signature)."""
+
+    folds: tuple[int, ...]  # flat -> ±180
+    unfolds: tuple[int, ...]  # ±180 -> flat
+    flips: tuple[int, ...]  # ±180 -> ∓180
+    lines: int  # distinct lines of the changed edges in the folded model (before the op)
+    folds_share_vertex: bool  # the newly folded edges have a common end
+
+    @property
+    def edges(self) -> tuple[int, ...]:
+        return tuple(sorted((*self.folds, *self.unfolds, *self.flips)))
+
+
+def changes_between(state: FoldState, alpha: np.ndarray) -> Change:
+    """Classify the change from ``state.alpha`` to ``alpha`` (see :data:`SIGNATURES`)."""
+    a0 = state.alpha
+    changed = np.flatnonzero(alpha != a0)
+    folds = changed[(a0[changed] == 0) & (alpha[changed] != 0)]
+    unfolds = changed[(a0[changed] != 0) & (alpha[changed] == 0)]
+    flips = changed[a0[changed] * alpha[changed] < 0]
+    cp = state.cp
+    ends = state.vertices_folded[cp.edges_vertices[changed]]  # (k, 2, 2)
+    lines: list[tuple[float, float, float]] = []
+    tol = 1e-7 * cp.scale
+    for p, q in ends:
+        d = q - p
+        n = np.array([-d[1], d[0]]) / np.hypot(*d)
+        if n[0] < -1e-12 or (abs(n[0]) <= 1e-12 and n[1] < 0):
+            n = -n
+        c = float(n @ p)
+        if not any(
+            abs(n[0] - m0) <= 1e-7 and abs(n[1] - m1) <= 1e-7 and abs(c - c1) <= tol
+            for m0, m1, c1 in lines
+        ):
+            lines.append((float(n[0]), float(n[1]), c))
+    share = False
+    if len(folds):
+        common = set(cp.edges_vertices[folds[0]].tolist())
+        for e in folds[1:].tolist():
+            common &= set(cp.edges_vertices[e].tolist())
+        share = bool(common)
+    return Change(
+        folds=tuple(int(e) for e in folds),
+        unfolds=tuple(int(e) for e in unfolds),
+        flips=tuple(int(e) for e in flips),
+        lines=len(lines),
+        folds_share_vertex=share,
+    )
+
+
+#: Per op, which changes it accepts (documented with the canonical cases in docs/ops.md).
+SIGNATURES: dict[Op, Callable[[Change], bool]] = {
+    # Only precreased edges change (the domain), and not along one line: not a simple fold.
+    Op.COLLAPSE: lambda c: c.lines >= 2,
+    # A flap opened and flattened: new creases meeting at one vertex fold, the spine and a
+    # hinge unfold, nothing flips (house: V, V at (1/4, 1/2); x = 1/4 below and y = 1/2 F).
+    Op.SQUASH: lambda c: (
+        c.lines >= 2 and bool(c.folds) and bool(c.unfolds) and not c.flips and c.folds_share_vertex
+    ),
+    # Two squashes at once: kite creases and hinge fold (no common vertex), outer pieces
+    # of the old folds unfold, nothing flips (bird base).
+    Op.PETAL: lambda c: (
+        c.lines >= 2
+        and bool(c.folds)
+        and bool(c.unfolds)
+        and not c.flips
+        and not c.folds_share_vertex
+    ),
+    # A triangle's bisectors and the ear's spine: only folds, at least three, at one vertex.
+    Op.RABBIT_EAR: lambda c: (
+        c.lines >= 2
+        and len(c.folds) >= 3
+        and not c.unfolds
+        and not c.flips
+        and c.folds_share_vertex
+    ),
+    # A point pushed in: the creases inside the ring flip.
+    Op.SINK: lambda c: c.lines >= 2 and bool(c.flips),
+}
+
+
+def _zval(z: str) -> float | None:
+    return {"V": 180.0, "M": -180.0, "F": 0.0, "B": 0.0}.get(z)
+
+
+@dataclass
+class _Search:
+    state: FoldState
+    op: Op
+    seed: int
+    root: int
+    limits: SearchLimits
+    verify: bool
+    domain: list[tuple[float, ...]] = field(default_factory=list)
+    cost: list[dict[float, int]] = field(default_factory=list)
+    nodes: int = 0
+    checks: int = 0
+    capped: bool = False
+    stuck: set[int] = field(default_factory=set)
+    best: tuple[int, int] | None = None
+    best_out: LineFoldOutcome | None = None
+    first_fail: LineFoldOutcome | None = None
+    frontier: list[int] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        st, cp = self.state, self.state.cp
+        alpha, rho, z0 = st.alpha.tolist(), st.rho.tolist(), cp.edges_assignment.tolist()
+        boundary = cp.edges_is_boundary.tolist()
+        for e in range(cp.n_edges):
+            a = float(alpha[e])
+            zv = _zval(z0[e])
+            if boundary[e] or z0[e] == "B":
+                dom: tuple[float, ...] = (a,)
+            elif rho[e] > 0:
+                dom = (-180.0, 0.0, 180.0)
+            elif self.op is Op.COLLAPSE or zv is None or zv == 0.0:
+                dom = (a,)
+            else:
+                dom = (a, zv) if a != zv else (a,)
+
+            def dist(x: float, zv: float | None = zv) -> int:
+                return 0 if zv is None else round(abs(x - zv) / 180.0)
+
+            c = {x: dist(x) - dist(a) for x in dom}
+            self.domain.append(tuple(sorted(dom, key=lambda x, c=c, a=a: (c[x], x != a, x))))
+            self.cost.append(c)
+        self.alpha = alpha
+        self.neg = [min(0, min(c.values())) for c in self.cost]
+        self.interior = ~cp.vertices_is_boundary
+        self.vedges = cp.vertices_edges
+        coords = cp.vertices_coords
+        ev = cp.edges_vertices
+        self.angles: list[list[float]] = []
+        for v in range(cp.n_vertices):
+            inc = self.vedges[v].tolist()
+            other = [int(ev[e, 1] if ev[e, 0] == v else ev[e, 0]) for e in inc]
+            d = coords[other] - coords[v]
+            self.angles.append(np.arctan2(d[:, 1], d[:, 0]).tolist())
+        self._local: dict[tuple[int, tuple[float, ...]], bool] = {}
+
+    # -------------------------------------------------------------- local test
+    def _flat_ok(self, v: int, values: tuple[float, ...]) -> bool:
+        key = (v, values)
+        hit = self._local.get(key)
+        if hit is not None:
+            return hit
+        folded = [i for i, x in enumerate(values) if x != 0.0]
+        ok = True
+        if folded:
+            if len(folded) % 2:
+                ok = False
+            else:
+                ang = self.angles[v]
+                sectors = [
+                    (ang[folded[(k + 1) % len(folded)]] - ang[folded[k]]) % (2 * np.pi)
+                    for k in range(len(folded))
+                ]
+                labels = ["V" if values[i] > 0 else "M" for i in folded]
+                ok = single_vertex_flat_foldable(sectors, labels, tol=_TOL)
+        self._local[key] = ok
+        return ok
+
+    def _options(
+        self, v: int, assign: dict[int, float]
+    ) -> list[tuple[int, int, tuple[float, ...]]] | None:
+        inc = self.vedges[v].tolist()
+        doms = [(assign[e],) if e in assign else self.domain[e] for e in inc]
+        size = 1
+        for d in doms:
+            size *= len(d)
+        if size > self.limits.vertex_options:
+            return None
+        out = []
+        for values in itertools.product(*doms):
+            if not self._flat_ok(v, values):
+                continue
+            dc = dn = 0
+            for e, x in zip(inc, values, strict=True):
+                if e not in assign:
+                    dc += self.cost[e][x]
+                    dn += x != self.alpha[e]
+            out.append((dc, dn, values))
+        out.sort(key=lambda t: (t[0], t[1], tuple(-abs(x) for x in t[2]), t[2]))
+        return out
+
+    # -------------------------------------------------------------- search
+    def run(self) -> None:
+        cp = self.state.cp
+        seed = self.seed
+        rest = sum(self.neg) - self.neg[seed]
+        for x in self.domain[seed]:
+            if x == self.alpha[seed] or self.capped:
+                continue
+            assign = {seed: x}
+            self.frontier = [int(v) for v in cp.edges_vertices[seed] if self.interior[v]]
+            self._dfs(assign, 0, self.cost[seed][x], 1, rest)
+
+    def _dfs(self, assign: dict[int, float], i: int, dc: int, dn: int, rest: int) -> None:
+        if self.capped:
+            return
+        if self.best is not None and (dc + rest, dn) >= self.best:
+            return
+        if i == len(self.frontier):
+            self._leaf(assign, dc, dn)
+            return
+        v = self.frontier[i]
+        opts = self._options(v, assign)
+        if opts is None:
+            self.capped = True
+            self.stuck.add(v)
+            return
+        if not opts:
+            self.stuck.add(v)
+            return
+        inc = self.vedges[v].tolist()
+        ev = self.state.cp.edges_vertices
+        for odc, odn, values in opts:
+            self.nodes += 1
+            if self.nodes > self.limits.nodes:
+                self.capped = True
+                self.stuck.add(v)
+                return
+            new = [e for e in inc if e not in assign]
+            pushed = 0
+            drest = 0
+            for e, x in zip(inc, values, strict=True):
+                if e in assign:
+                    continue
+                assign[e] = x
+                drest += self.neg[e]
+                if x != self.alpha[e]:
+                    for w in ev[e].tolist():
+                        if w != v and self.interior[w] and w not in self.frontier:
+                            self.frontier.append(w)
+                            pushed += 1
+            self._dfs(assign, i + 1, dc + odc, dn + odn, rest - drest)
+            if pushed:
+                del self.frontier[-pushed:]
+            for e in new:
+                del assign[e]
+            if self.capped:
+                return
+
+    def _leaf(self, assign: dict[int, float], dc: int, dn: int) -> None:
+        if self.best is not None and (dc, dn) >= self.best:
+            return  # the bound let it through (unreached edges count in it), the cost not
+        alpha = np.asarray(self.alpha, dtype=float).copy()
+        for e, x in assign.items():
+            alpha[e] = x
+        change = changes_between(self.state, alpha)
+        if not SIGNATURES[self.op](change):
+            return
+        self.checks += 1
+        if self.checks > self.limits.checks:
+            self.capped = True
+            return
+        out = refold(
+            self.state,
+            alpha,
+            root=self.root,
+            hinges=np.asarray(change.edges, dtype=np.int64),
+            verify=self.verify,
+        )
+        if out.valid:
+            self.best, self.best_out = (dc, dn), out
+        elif self.first_fail is None:
+            self.first_fail = out
+
+
+def complete(
+    state: FoldState,
+    seed: int,
+    op: Op,
+    side: Side,
+    *,
+    limits: SearchLimits | None = None,
+    verify: bool = True,
+) -> LineFoldOutcome:
+    """Run the token compound op ``op`` from crease ``seed`` (see the module docstring).
+
+    ``side`` names the paper that moves: the face of the seed on the other side keeps its
+    isometry. Deterministic and side-effect free; the outcome's ``hinges`` are the changed
+    edges."""
+    cp = state.cp
+    if op not in SIGNATURES:
+        return _fail(Reason.BAD_TOKEN, f"{op} is not a compound op")
+    if cp.edges_is_boundary[seed] or cp.edges_assignment[seed] == "B":
+        return _fail(Reason.EDGE_NOT_CREASE, "the seed edge is the paper's outline", edges=(seed,))
+    if op is Op.COLLAPSE and state.rho[seed] <= 0:
+        return _fail(
+            Reason.PRECONDITION,
+            "a collapse folds only precreased creases: the seed is not creased",
+            edges=(seed,),
+        )
+    root = int(cp.edges_faces[seed, 1 if side is Side.LEFT else 0])
+    search = _Search(state, op, seed, root, limits or SearchLimits(), verify)
+    if len(search.domain[seed]) < 2:
+        return _fail(
+            Reason.PRECONDITION,
+            "the seed cannot change: it is not creased and the pattern gives it no sense",
+            edges=(seed,),
+        )
+    search.run()
+    if search.capped:
+        return _fail(
+            Reason.PRECONDITION,
+            f"{op}: the completion search reached its cap ({search.nodes} local assignments, "
+            f"{search.checks} refolds) before proving the best completion",
+            vertices=tuple(sorted(search.stuck | set(search.frontier))),
+            edges=(seed,),
+        )
+    if search.best_out is not None:
+        return search.best_out
+    if search.first_fail is not None:
+        att = search.first_fail.attribution or Attribution()
+        return LineFoldOutcome(
+            False,
+            search.first_fail.reason,
+            attribution=Attribution(
+                vertices=att.vertices,
+                edges=att.edges,
+                faces=att.faces,
+                message=f"{op}: no completion of the seed refolds ({att.message})",
+            ),
+        )
+    return _fail(
+        Reason.PRECONDITION,
+        f"{op}: no completion of the seed has the op's signature and folds flat at every "
+        "vertex it reaches",
+        vertices=tuple(sorted(search.stuck)),
+        edges=(seed,),
+    )
+
+
+def _fail(
+    reason: Reason,
+    message: str,
+    *,
+    vertices: tuple[int, ...] = (),
+    edges: tuple[int, ...] = (),
+) -> LineFoldOutcome:
+    return LineFoldOutcome(
+        False,
+        reason,
+        attribution=Attribution(vertices=vertices, edges=edges, message=message),
+    )
