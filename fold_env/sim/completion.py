@@ -5,10 +5,12 @@ changes with it by one rule (SPEC §3, ``docs/ops.md``), never by per-model code
 
 1. **Values.** Every edge has a new crease value x ∈ {−180, 0, +180} (M, flat, V; paper
    sense). Its *domain*: the outline keeps its value; a creased edge (ρ > 0) may take any
-   value; an uncreased edge (ρ = 0) stays flat for ``collapse`` (a collapse only uses
-   precreases) and may otherwise fold only to the sense the CP's label z₀ gives it (a new
-   crease of a squash, petal or rabbit ear is made where the pattern has one, with its
-   sense; an F or U label gives it nothing to fold to).
+   value; an uncreased edge (ρ = 0) stays flat for ``collapse``, ``petal`` and ``sink``
+   (diagrams precrease their lines first) and may for ``squash`` and ``rabbit_ear`` fold
+   only to the sense the CP's label z₀ gives it (a new crease is made where the pattern
+   has one, with its sense; an F or U label gives it nothing to fold to). Letting a petal
+   fold new creases too would let it run ahead (on the bird base's CP it also folds the
+   back's kite lines, which agree with z₀).
 2. **Cost.** d(x, z₀) is the distance of a value to the CP's label on the line
    −180 … 0 … +180 (0 equal, 1 one step, 2 opposite sense; U labels are neutral). A
    completion costs ``(Σ d(x'ₑ, z₀ₑ) − d(αₑ, z₀ₑ), #changed edges)``, compared
@@ -72,6 +74,10 @@ __all__ = [
 
 #: The token ops this module runs.
 COMPOUND_OPS: tuple[Op, ...] = (Op.COLLAPSE, Op.SQUASH, Op.PETAL, Op.RABBIT_EAR, Op.SINK)
+
+#: Ops that fold only creased edges (ρ > 0), as diagrams precrease before a collapse,
+#: a petal fold or a sink; squash and rabbit_ear may also fold new creases.
+_PRECREASED_ONLY = frozenset({Op.COLLAPSE, Op.PETAL, Op.SINK})
 
 _TOL = float(np.radians(DEFAULT_KAWASAKI_TOL_DEG))
 
@@ -202,7 +208,7 @@ class _Search:
                 dom: tuple[float, ...] = (a,)
             elif rho[e] > 0:
                 dom = (-180.0, 0.0, 180.0)
-            elif self.op is Op.COLLAPSE or zv is None or zv == 0.0:
+            elif self.op in _PRECREASED_ONLY or zv is None or zv == 0.0:
                 dom = (a,)
             else:
                 dom = (a, zv) if a != zv else (a,)
@@ -375,10 +381,10 @@ def complete(
         return _fail(Reason.BAD_TOKEN, f"{op} is not a compound op")
     if cp.edges_is_boundary[seed] or cp.edges_assignment[seed] == "B":
         return _fail(Reason.EDGE_NOT_CREASE, "the seed edge is the paper's outline", edges=(seed,))
-    if op is Op.COLLAPSE and state.rho[seed] <= 0:
+    if op in _PRECREASED_ONLY and state.rho[seed] <= 0:
         return _fail(
             Reason.PRECONDITION,
-            "a collapse folds only precreased creases: the seed is not creased",
+            f"{op} folds only precreased creases: the seed is not creased",
             edges=(seed,),
         )
     root = int(cp.edges_faces[seed, 1 if side is Side.LEFT else 0])

@@ -285,8 +285,10 @@ def test_collapse_bad_arguments(precreased: FoldState) -> None:
     assert not run.valid and run.results[-1].reason is Reason.PRECONDITION
 
 
-@pytest.mark.parametrize("op", ["squash", "petal"])
-def test_token_form_is_still_unsupported(op: str) -> None:
+@pytest.mark.parametrize("op", ["collapse", "squash", "petal", "rabbit_ear", "sink"])
+def test_token_flap_scope_is_still_unsupported(op: str) -> None:
+    # The token compound ops run with scope "all" (tests/sim/test_completion.py); "flap"
+    # is not implemented and answers unsupported, leaving the state untouched.
     ref = load(REFERENCE / "bird_base.fold")
     s0 = FoldState.initial(ref)
     r = Level0Sim().step(ref, s0, f"{op} e8 left flap -")

@@ -1,0 +1,264 @@
+"""Token compound ops by minimal-change completion (``fold_env/sim/completion.py``).
+
+Canonical cases on the final canonical CP of a line-mode program (so the CP's labels z₀
+are the program's last state): the precreased square collapsed to the preliminary base
+and to the waterbomb base, the house squash (with and without precreasing its new
+creases), the bird base's petal folds; the grounding round trips of the bird base, the
+whole crane and the house; and the invalid cases.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+from test_compound import BIRD_BASE, PRECREASES, PRELIMINARY
+from test_linefold import REFERENCE, final_cp
+from test_reverse import crane_steps, edge_between
+
+from fold_env.cp import load
+from fold_env.sim.actions import FoldAction, Op, Side
+from fold_env.sim.completion import SearchLimits, changes_between, complete
+from fold_env.sim.compound import refold
+from fold_env.sim.ground import GroundedProgram, ground_program
+from fold_env.sim.level0 import Level0Sim
+from fold_env.sim.program import LineStep as S
+from fold_env.sim.program import run_line_program
+from fold_env.sim.reasons import Reason
+from fold_env.sim.state import FoldState
+from fold_env.sim.verify import verify_state
+
+C = (0.5, 0.5)
+WATERBOMB = S(
+    "collapse",
+    creases=(((0, 0), (1, 1), "M"), ((0, 1), (1, 0), "M"), ((0, 0.5), (1, 0.5), "V")),
+    hold=(0.3, 0.1),
+)
+
+
+def house_program(precrease_squash: bool = True) -> list[S]:
+    """models.md S8: fold in half, precrease the centre, cupboard folds, squash each flap
+    (its two new creases precreased through the flap's layers, then one collapse)."""
+    steps = [
+        S("valley", ((0, 0.5), (1, 0.5)), moving=(0.5, 0.9)),
+        S("precrease", ((0.5, 0), (0.5, 0.5)), moving=(0.9, 0.2)),
+        S("valley", ((0.25, 0), (0.25, 0.5)), moving=(0.1, 0.2)),
+        S("valley", ((0.75, 0), (0.75, 0.5)), moving=(0.9, 0.2)),
+    ]
+    for x, sx in ((0.25, -1), (0.75, 1)):
+        edge = 0.0 if sx < 0 else 1.0
+        pt = (edge - 0.05 * sx, 0.45)
+        if precrease_squash:
+            steps.append(S("precrease", ((x, 0.5), (edge, 0.25)), moving=pt, scope="flap", flap=pt))
+        steps.append(
+            S(
+                "collapse",
+                creases=(
+                    ((edge, 0.25), (x, 0.5), "V"),
+                    ((edge, 0.75), (x, 0.5), "V"),
+                    ((x, 0), (x, 0.5), "F"),
+                    ((edge, 0.5), (x, 0.5), "F"),
+                ),
+                hold=(0.6, 0.2),
+            )
+        )
+    return steps
+
+
+def replay(g: GroundedProgram) -> FoldState:
+    """Replay the grounded tokens from the flat sheet: every state as grounded, verified."""
+    sim = Level0Sim()
+    state = g.states[0]
+    for action, expected in zip(g.actions, g.states[1:], strict=True):
+        result = sim.step(g.cp, state, action.to_text())
+        assert result.valid, (str(action), result.info["attribution"])
+        state = result.next_state
+        assert state == expected
+        assert verify_state(state).valid
+    return state
+
+
+@pytest.fixture(scope="module")
+def preliminary() -> GroundedProgram:
+    return ground_program(run_line_program([*PRECREASES, PRELIMINARY]))
+
+
+@pytest.fixture(scope="module")
+def bird() -> GroundedProgram:
+    return ground_program(run_line_program(BIRD_BASE))
+
+
+# ----------------------------------------------------------------------------- collapse
+def test_collapse_from_a_diagonal_is_the_preliminary_base(preliminary: GroundedProgram) -> None:
+    g = preliminary
+    cp, before, target = g.cp, g.states[4], g.states[5]
+    seed = edge_between(cp, (0, 1), C)
+    out = complete(before, seed, Op.COLLAPSE, Side.LEFT)
+    assert out.valid and out.state is not None
+    s = out.state
+    assert np.array_equal(s.alpha, target.alpha)
+    changed = np.flatnonzero(s.alpha != before.alpha)
+    assert len(changed) == 6  # the six half-lines at the centre
+    assert sorted(s.z[changed].tolist()) == ["M"] * 4 + ["V"] * 2
+    assert verify_state(s).valid
+    # "Fold in half twice" (both diagonals) is valid too and changes fewer edges: the
+    # preference for the CP's labels is what picks the preliminary base.
+    twice = before.alpha.copy()
+    twice[[edge_between(cp, (0, 1), C), edge_between(cp, C, (1, 0))]] = 180.0
+    twice[edge_between(cp, (0, 0), C)], twice[edge_between(cp, C, (1, 1))] = 180.0, -180.0
+    alt = refold(before, twice, root=int(cp.edges_faces[seed, 1]), hinges=np.arange(0))
+    assert alt.valid and np.count_nonzero(twice != before.alpha) == 4
+
+
+def test_collapse_to_the_waterbomb_base() -> None:
+    g = ground_program(run_line_program([*PRECREASES, WATERBOMB]))
+    assert g.actions[-1].op is Op.COLLAPSE
+    s = replay(g)
+    cp = s.cp
+    for end in [(0, 0), (1, 0), (1, 1), (0, 1)]:
+        assert s.z[edge_between(cp, C, end)] == "M"
+    assert s.z[edge_between(cp, (0, 0.5), C)] == "V" and s.z[edge_between(cp, C, (1, 0.5))] == "V"
+    assert s.z[edge_between(cp, (0.5, 0), C)] == "F"
+
+
+def test_collapse_needs_a_precreased_seed(preliminary: GroundedProgram) -> None:
+    cp = preliminary.cp
+    blank = FoldState.initial(cp)
+    seed = edge_between(cp, (0, 1), C)
+    r = Level0Sim().step(cp, blank, FoldAction.make("collapse", seed, "left", "all"))
+    assert not r.valid and r.reason is Reason.PRECONDITION and r.next_state is blank
+    assert r.info["attribution"]["edges"] == [seed] and not r.mask.any()
+
+
+def test_no_completion_when_only_one_line_is_creased(preliminary: GroundedProgram) -> None:
+    # Only the diagonal (0,1)–(1,0) precreased: its only flat completion is the simple fold,
+    # which is not a collapse.
+    g = preliminary
+    s1 = FoldState.initial(g.cp, rho=np.isin(np.arange(g.cp.n_edges), _diagonal(g)).astype(float))
+    r = Level0Sim().step(g.cp, s1, FoldAction.make("collapse", _diagonal(g)[0], "left", "all"))
+    assert not r.valid and r.reason is Reason.PRECONDITION and r.next_state is s1
+    assert "no completion" in r.info["attribution"]["message"]
+    assert r.info["attribution"]["vertices"] or r.info["attribution"]["edges"]
+
+
+def _diagonal(g: GroundedProgram) -> list[int]:
+    return [edge_between(g.cp, (0, 1), C), edge_between(g.cp, C, (1, 0))]
+
+
+def test_search_cap_fails_with_the_vertices(preliminary: GroundedProgram) -> None:
+    before = preliminary.states[4]
+    seed = edge_between(before.cp, (0, 1), C)
+    out = complete(before, seed, Op.COLLAPSE, Side.LEFT, limits=SearchLimits(nodes=3))
+    assert not out.valid and out.reason is Reason.PRECONDITION
+    assert "cap" in out.attribution.message and out.attribution.vertices
+
+
+def test_deterministic_and_side_effect_free(preliminary: GroundedProgram) -> None:
+    before = preliminary.states[4]
+    alpha, pairs = before.alpha.copy(), before.pairs.copy()
+    seed = edge_between(before.cp, (0, 1), C)
+    a = Level0Sim().step(before.cp, before, FoldAction.make("collapse", seed, "right", "all"))
+    b = Level0Sim().step(before.cp, before, FoldAction.make("collapse", seed, "right", "all"))
+    assert a.valid and a.next_state == b.next_state and np.array_equal(a.mask, b.mask)
+    assert np.array_equal(before.alpha, alpha) and np.array_equal(before.pairs, pairs)
+
+
+def test_bad_compound_tokens(preliminary: GroundedProgram) -> None:
+    before = preliminary.states[4]
+    cp = before.cp
+    outline = int(np.flatnonzero(cp.edges_is_boundary)[0])
+    sim = Level0Sim()
+    r = sim.step(cp, before, FoldAction.make("collapse", outline, "left", "all"))
+    assert r.reason is Reason.EDGE_NOT_CREASE and r.next_state is before
+    seed = edge_between(cp, (0, 1), C)
+    r = sim.step(cp, before, FoldAction.make("collapse", seed, "left", "flap"))
+    assert r.reason is Reason.UNSUPPORTED and r.next_state is before
+    # Nothing is folded yet: no crease can flip, so no sink.
+    r = sim.step(cp, before, FoldAction.make("sink", seed, "left", "all"))
+    assert not r.valid and r.reason is Reason.PRECONDITION and r.next_state is before
+
+
+# ----------------------------------------------------------------------------- petal
+def test_token_petal_fold_of_the_bird_base(bird: GroundedProgram) -> None:
+    g = bird
+    k = next(i for i, a in enumerate(g.actions) if i > 5 and a.op is Op.COLLAPSE)
+    before, target = g.states[k], g.states[k + 1]
+    action = g.actions[k]
+    r = Level0Sim().step(g.cp, before, FoldAction.make("petal", action.edge, action.side, "all"))
+    assert r.valid and r.next_state == target.evolve(t=before.t + 1)
+    change = changes_between(before, target.alpha)
+    assert len(change.folds) == 6 and len(change.unfolds) == 2 and not change.flips
+
+
+# ----------------------------------------------------------------------------- squash
+def test_house_squash_makes_its_new_creases() -> None:
+    # The line program precreases the squash creases; the token squash from the state
+    # before that precrease (its new creases uncreased, ρ = 0) reaches the same state.
+    g = ground_program(run_line_program(house_program()))
+    before, target = g.states[4], g.states[6]
+    new = np.flatnonzero((target.alpha != 0) & (before.rho == 0))
+    assert len(new) == 2 and (g.cp.edges_assignment[new] == "V").all()
+    sim = Level0Sim()
+    hits = []
+    for e in new.tolist():
+        for side in ("left", "right"):
+            r = sim.step(g.cp, before, FoldAction.make("squash", e, side, "all"))
+            assert r.valid or r.next_state is before
+            if r.valid and r.next_state.evolve(t=0) == target.evolve(t=0):
+                hits.append((e, side))
+            # A collapse uses precreases only: it cannot fold the new creases.
+            c = sim.step(g.cp, before, FoldAction.make("collapse", e, side, "all"))
+            assert c.reason is Reason.PRECONDITION
+    assert hits
+    change = changes_between(before, target.alpha)
+    assert change.folds_share_vertex and len(change.unfolds) == 2 and not change.flips
+    # The spine point (1/4, 1/2) is V, V, V, M.
+    v = int(np.argmin(np.hypot(*(g.cp.vertices_coords - (0.25, 0.5)).T)))
+    labels = sorted(target.z[g.cp.vertices_edges[v]].tolist())
+    assert labels == ["F", "F", "M", "V", "V", "V"]
+
+
+def test_house_grounds_and_matches_the_reference_creases() -> None:
+    g = ground_program(run_line_program(house_program()))
+    s = replay(g)
+    ref = load(REFERENCE / "house.fold")
+    ours = final_cp(s)
+    # The reference keeps only the crease lines of the final model; ours also keeps the
+    # unfolded squash hinges as F. Every folded crease of each lies on one of the other's.
+    for a, b in ((ref, ours), (ours, ref)):
+        for e in np.flatnonzero(np.isin(a.edges_assignment, ("M", "V"))).tolist():
+            mid = a.vertices_coords[a.edges_vertices[e]].mean(axis=0)
+            hit = [
+                f
+                for f in range(b.n_edges)
+                if _on_segment(mid, *b.vertices_coords[b.edges_vertices[f]])
+            ]
+            assert len(hit) == 1 and b.edges_assignment[hit[0]] == a.edges_assignment[e]
+
+
+def _on_segment(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> bool:
+    d = b - a
+    t = float((p - a) @ d / (d @ d))
+    return 0 <= t <= 1 and float(np.hypot(*(a + t * d - p))) <= 1e-9
+
+
+# ----------------------------------------------------------------------------- grounding
+def test_bird_base_grounds_with_token_compound_ops(bird: GroundedProgram) -> None:
+    assert sum(a.op is Op.COLLAPSE for a in bird.actions) == 3
+    s = replay(bird)
+    assert s == bird.states[-1]
+
+
+@pytest.mark.slow
+def test_whole_crane_grounds_with_token_compound_ops() -> None:
+    run = run_line_program([*BIRD_BASE, S("turn_over"), *crane_steps()])
+    g = ground_program(run)
+    assert g.cp.n_faces == 72 and len(g.actions) == len(run.states) - 1
+    s = replay(g)
+    assert s == g.states[-1]
+    # A token collapse on the crane-size CP stays well under a second.
+    k = next(i for i, a in enumerate(g.actions) if a.op is Op.COLLAPSE)
+    t0 = time.perf_counter()
+    r = Level0Sim().step(g.cp, g.states[k], g.actions[k])
+    assert r.valid and time.perf_counter() - t0 < 5.0
