@@ -121,6 +121,10 @@ class TaskInstance:
     cp: CreasePattern
     actions: tuple[FoldAction, ...]
     states: tuple[FoldState, ...]
+    #: how the token program was found: "direct" (grounding search on this instance's own
+    #: line-mode run) or "transported" (the identity instance's program carried through
+    #: the symmetry and replayed; see :mod:`fold_env.tasks.build`)
+    grounding: str = "direct"
 
     @property
     def start(self) -> FoldState:

@@ -1,10 +1,16 @@
-"""Verify OrigamiCode instances: build, replay the token program, check every state.
+"""Verify OrigamiCode instances: build, replay both programs, check every state.
 
-:func:`verify_instance` rebuilds an instance from its category (line-mode replay and
-grounding, :func:`~fold_env.tasks.build.build_instance`), then replays the grounded token
-program on G* with :meth:`Level0Sim.step` from the unfolded start: every step must be
-valid, every state must pass the from-scratch :func:`~fold_env.sim.verify.verify_state`,
-and the last state must equal the target. It also returns the instance's *sequence key*
+:func:`verify_instance` rebuilds an instance from its category
+(:func:`~fold_env.tasks.build.build_instance`), then
+
+1. replays the grounded token program on G* with :meth:`Level0Sim.step` from the unfolded
+   start: every step must be valid, every state must pass the from-scratch
+   :func:`~fold_env.sim.verify.verify_state`, and the last state must equal the target;
+2. replays the instance's own line-mode program (the category's program mapped by the
+   symmetry) from the blank square: every step must be valid and its final crease
+   pattern, canonicalized, must be G* (coordinates, edges and M/V/F labels) — so a
+   symmetric instance built by transport is checked against its own program too.
+ It also returns the instance's *sequence key*
 (a hash of the canonical CP with its labels and of the token program), by which
 duplicates are found: two instances with the same key are the same (CP, program) pair.
 
@@ -21,7 +27,9 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from ..cp.canonical import canonicalize
 from ..sim.level0 import Level0Sim
+from ..sim.program import run_line_program
 from ..sim.verify import verify_state
 from .build import TaskBuildError, build_instance
 from .suite import parse_instance_id
@@ -92,10 +100,34 @@ def verify_instance(iid: str, *, sim: Level0Sim | None = None) -> InstanceReport
         if state.evolve(t=0).key != inst.target.evolve(t=0).key:
             rep.reason, rep.message = "target", "the token program does not reach the target"
         else:
-            rep.ok = True
-            rep.key = sequence_key(inst)
+            problem = _line_program_problem(inst, sim)
+            if problem:
+                rep.reason, rep.message = "line_program", problem
+            else:
+                rep.ok = True
+                rep.key = sequence_key(inst)
     rep.seconds = time.perf_counter() - t0
     return rep
+
+
+def _line_program_problem(inst: TaskInstance, sim: Level0Sim) -> str:
+    run = run_line_program(inst.line_program, sim=sim)
+    if not run.valid:
+        k = run.failed_step
+        return f"line-mode step {k} is invalid ({run.results[k].reason.value})"
+    last = run.final
+    final, _ = canonicalize(
+        last.cp.replace(edges_assignment=last.z.tolist(), edges_foldAngle=last.alpha)
+    )
+    cp = inst.cp
+    if (
+        final.n_edges != cp.n_edges
+        or not np.allclose(final.vertices_coords, cp.vertices_coords, atol=1e-9 * cp.scale)
+        or not np.array_equal(final.edges_vertices, cp.edges_vertices)
+        or list(final.edges_assignment) != list(cp.edges_assignment)
+    ):
+        return "the line-mode program's crease pattern is not G*"
+    return ""
 
 
 def _one(iid: str) -> InstanceReport:

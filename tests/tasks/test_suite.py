@@ -148,3 +148,21 @@ def test_distinct_settings_give_distinct_crease_patterns() -> None:
         cp = build_instance(cat, setting).cp
         keys[np.round(cp.vertices_coords, 9).tobytes() + cp.edges_vertices.tobytes()] += 1
     assert max(keys.values()) == 1
+
+
+@pytest.mark.parametrize("g", SYMMETRY_NAMES[1:])
+def test_transported_instances_equal_direct_grounding(g: str) -> None:
+    cat = get_category("dog_face")
+    setting = cat.settings()[4]
+    a = build_instance(cat, setting, g)
+    b = build_instance(cat, setting, g, transport=False)
+    assert a.grounding == "transported" and b.grounding == "direct"
+    np.testing.assert_allclose(a.cp.vertices_coords, b.cp.vertices_coords, atol=1e-12)
+    assert list(a.cp.edges_assignment) == list(b.cp.edges_assignment)
+    ta, tb = a.target, b.target
+    assert np.array_equal(ta.alpha, tb.alpha) and np.array_equal(ta.rho, tb.rho)
+    np.testing.assert_allclose(ta.faces_matrix, tb.faces_matrix, atol=1e-12)
+    np.testing.assert_allclose(ta.faces_translation, tb.faces_translation, atol=1e-12)
+    assert np.array_equal(ta.pairs, tb.pairs) and np.array_equal(ta.above, tb.above)
+    assert (ta.psi, ta.flipped) == (tb.psi, tb.flipped)
+    assert a.line_program == b.line_program
