@@ -77,7 +77,7 @@ def program(p: Setting) -> list[S]:
         # the spine point (1 - t, t) (horizontal in the folded frame for the reference).
         S(
             "inside_reverse",
-            ((1 - t, t), (1 - t, 0.6 * t)),
+            ((1 - t, t), (1 - t, 0.7 * t)),
             moving=(0.995, 0.002),
             scope="flap",
             flap=(0.995, 0.002),
