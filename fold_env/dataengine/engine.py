@@ -8,7 +8,7 @@
   ``allow_pickle=False``), one per group of instances.
 
 **Plan.** Training instances (``split="train"``) are taken in a seeded order that
-round-robins over categories, until the expected number of transitions (steps × (1 +
+round-robins over categories (one setting's symmetric instances at a time), until the expected number of transitions (steps × (1 +
 perturbation kinds that apply), counted from the line-mode programs, which need no
 folding) reaches ``target_transitions``; they are cut into shards of
 ``instances_per_shard``. The plan depends only on the registry and the config.
@@ -81,24 +81,35 @@ def _expected(iid: str) -> int:
 
 
 def make_plan(config: DataConfig) -> list[list[str]]:
-    """The instance ids of every shard (see the module docstring)."""
+    """The instance ids of every shard (see the module docstring).
+
+    Instances are drawn setting by setting: the symmetric instances of one setting are
+    consecutive (and so mostly in one shard), because a process grounds a setting once
+    and carries it to its symmetries (:mod:`fold_env.tasks.build`).
+    """
     ids = list_instances(split=config.split)
     if config.categories:
         for c in config.categories:
             get_category(c)  # unknown names raise KeyError
         ids = [i for i in ids if i.split("/")[0] in config.categories]
-    by_cat: dict[str, list[str]] = {}
+    by_cat: dict[str, dict[str, list[str]]] = {}
     for iid in ids:
-        by_cat.setdefault(iid.split("/")[0], []).append(iid)
-    for name, lst in by_cat.items():
-        order = rng_for(config.seed, "plan", name).permutation(len(lst))
-        by_cat[name] = [lst[i] for i in order]
+        cat, setting, _ = iid.split("/")
+        by_cat.setdefault(cat, {}).setdefault(setting, []).append(iid)
+    queues: list[list[str]] = []
+    for name, settings in by_cat.items():
+        keys = list(settings)
+        order = rng_for(config.seed, "plan", name).permutation(len(keys))
+        queues.append([iid for i in order for iid in settings[keys[i]]])
     chosen: list[str] = []
     total = 0
-    queues = list(by_cat.values())
     while total < config.target_transitions and any(queues):
         for q in queues:
-            if q and total < config.target_transitions:
+            # one setting's instances at a time from each category, round-robin
+            if not q or total >= config.target_transitions:
+                continue
+            head = q[0].rsplit("/", 1)[0]
+            while q and q[0].rsplit("/", 1)[0] == head and total < config.target_transitions:
                 iid = q.pop(0)
                 chosen.append(iid)
                 total += _expected(iid)

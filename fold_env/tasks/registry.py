@@ -19,6 +19,9 @@ __all__ = ["CATEGORY_MODULES", "all_categories", "get_category"]
 CATEGORY_MODULES: tuple[str, ...] = (
     # simple
     "dog_face",
+    # complex
+    "crane",
+    "twist_tessellation",
 )
 
 
