@@ -39,8 +39,14 @@ def plot_cp(
     highlight_edges: np.ndarray | list[int] | None = None,
     title: str | None = None,
     linewidth: float = 1.6,
+    highlight_width: float = 4.0,
+    highlight_color: str = "#ff9f1c",
 ) -> Axes:
-    """Draw the crease pattern on ``ax`` (a new figure if None) and return the axes."""
+    """Draw the crease pattern on ``ax`` (a new figure if None) and return the axes.
+
+    ``highlight_edges`` are underlaid in ``highlight_color`` (orange), ``highlight_width``
+    points wide.
+    """
     import matplotlib
 
     matplotlib.use("Agg", force=False)
@@ -65,7 +71,10 @@ def plot_cp(
     if highlight_edges is not None and len(highlight_edges):
         ax.add_collection(
             LineCollection(
-                segs[np.asarray(highlight_edges)], colors="#ff9f1c", linewidths=4, zorder=0
+                segs[np.asarray(highlight_edges)],
+                colors=highlight_color,
+                linewidths=highlight_width,
+                zorder=0,
             )
         )
     if highlight_vertices is not None and len(highlight_vertices):
