@@ -18,9 +18,9 @@ from collections.abc import Sequence
 from fold_env import __version__
 from fold_env.cp.errors import CreasePatternError
 
-from .commands import check, convert, fold, info, render_cp
+from .commands import check, convert, fold, info, render, render_cp
 
-COMMANDS = (info, check, convert, render_cp, fold)
+COMMANDS = (info, check, convert, render_cp, fold, render)
 
 EXIT_OK, EXIT_NEGATIVE, EXIT_BAD_INPUT = 0, 1, 2
 
