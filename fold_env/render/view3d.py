@@ -140,12 +140,25 @@ def view_rotation(psi: float, flipped: bool) -> np.ndarray:
     return rot
 
 
+_LEVELS: weakref.WeakKeyDictionary[Any, np.ndarray] = weakref.WeakKeyDictionary()
+
+
 def layer_levels(state: FoldState) -> np.ndarray:
     """Each face's depth in the layer order along the model's +z: 0 for a face with nothing
     under it, else one more than the highest face directly under it (longest path in the
     "lies under" graph of overlapping pairs). Faces that do not overlap may share a level,
     which keeps the stack as thin as the paper's real layer count. A cycle (flat states may
-    have them between non-adjacent layers) is broken at its lowest-numbered face."""
+    have them between non-adjacent layers) is broken at its lowest-numbered face. Cached
+    per state (a frame loop renders one state many times)."""
+    got = _LEVELS.get(state)
+    if got is None:
+        got = _layer_levels(state)
+        got.setflags(write=False)
+        _LEVELS[state] = got
+    return got
+
+
+def _layer_levels(state: FoldState) -> np.ndarray:
     n = state.cp.n_faces
     level = np.zeros(n, dtype=np.int64)
     if len(state.pairs) == 0:
