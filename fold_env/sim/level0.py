@@ -37,7 +37,7 @@ from .actions import ActionParseError, FoldAction, Op, Scope, Side
 from .linefold import LineFoldOutcome, flap_region, fold_along_line, line_through, side_of_faces
 from .reasons import Attribution, Reason
 from .reverse import reverse_fold
-from .state import FoldState, view_matrix
+from .state import FoldState, _mark_layers_checked, view_matrix
 
 __all__ = ["Level0Sim", "StepResult"]
 
@@ -63,8 +63,11 @@ class StepResult:
 class Level0Sim:
     """The Level-0 simulator. Stateless: all state lives in :class:`FoldState`."""
 
-    def __init__(self, *, verify: bool = True) -> None:
+    def __init__(self, *, verify: bool = True, incremental: bool = True) -> None:
+        # ``incremental=False`` rebuilds the whole layer problem on every simple fold (the
+        # reference that tests and benchmarks compare the incremental path with).
         self.verify = verify
+        self.incremental = incremental
 
     # ------------------------------------------------------------------ CP-grounded
     def step(self, cp: CreasePattern, state: FoldState, action: Any) -> StepResult:
@@ -121,8 +124,8 @@ class Level0Sim:
         # The side is the CP's: the paper left (or right) of u -> v moves; it lies on
         # whichever side of L its face is now.
         seed = int(cp.edges_faces[e, 0 if act.side is Side.LEFT else 1])
-        side_now, _ = side_of_faces(state, n, d)
-        moving_side = int(side_now[seed])
+        sides = side_of_faces(state, n, d)
+        moving_side = int(sides[0][seed])
         viewer = -1 if state.flipped else 1
         scope = "flap" if act.scope is Scope.FLAP else "all"
         if act.op in _REVERSE:
@@ -139,7 +142,10 @@ class Level0Sim:
             if not rev.valid:
                 return self._invalid(state, rev.reason, rev.attribution, t0)
             assert rev.state is not None
-            return self._valid(state, rev.state.evolve(t=state.t + 1), rev, t0)
+            nxt = rev.state.evolve(t=state.t + 1)
+            if self.verify:  # its pairs are the geometry's and check_orders passed
+                _mark_layers_checked(nxt)
+            return self._valid(state, nxt, rev, t0)
         if act.op is Op.UNFOLD:
             if abs(state.alpha[e]) < 180.0 - 1e-9:
                 return self._invalid(
@@ -171,6 +177,8 @@ class Level0Sim:
             scope=scope,
             seed_face=seed,
             verify=self.verify,
+            incremental=self.incremental,
+            sides=sides,
         )
         if not out.valid:
             return self._invalid(state, out.reason, out.attribution, t0)
@@ -361,6 +369,7 @@ class Level0Sim:
                 scope=scope,
                 flap_mask=flap_mask,
                 verify=self.verify,
+                incremental=self.incremental,
             )
         if not out.valid:
             return self._invalid(state, out.reason, out.attribution, t0)

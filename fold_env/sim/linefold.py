@@ -28,14 +28,22 @@ from __future__ import annotations
 
 import weakref
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..cp.pattern import CreasePattern
+from .constraints import (
+    LITERALS,
+    TACO_TACO,
+    TACO_TORTILLA,
+    TORTILLA_TORTILLA,
+    constraint_tables,
+)
 from .flat import FlatGeometry
 from .reasons import Attribution, Reason
-from .state import FoldState, _share_vertices_folded
+from .state import FoldState, _layers_checked, _mark_layers_checked, _share_vertices_folded
 
 __all__ = [
     "LineFoldOutcome",
@@ -154,6 +162,8 @@ def fold_along_line(
     seed_face: int | None = None,
     flap_mask: np.ndarray | None = None,
     verify: bool = True,
+    incremental: bool = True,
+    sides: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> LineFoldOutcome:
     """Fold the faces on ``moving_side`` (+1 / −1 of n·x = d) by 180° about the line.
 
@@ -161,11 +171,19 @@ def fold_along_line(
     ``scope``: ``"all"`` or ``"flap"``: then ``flap_mask`` gives the flap's faces (from
     :func:`flap_region`, computed before any line-mode split), or ``seed_face`` picks it.
     The line is in the model frame; the CP must already have creases along it.
+
+    ``incremental`` (default) maintains the layer order from the state's own (see
+    :func:`_incremental_layers`) when the state is known to be checked and the geometry is
+    clear-cut, and otherwise rebuilds the whole layer problem; ``False`` always rebuilds
+    (the reference the property tests compare with). ``sides``: :func:`side_of_faces` of
+    this line on ``state``, if the caller has it already.
     """
     from .layers import build_layer_problem, check_orders
 
     cp = state.cp
     n = np.asarray(n, dtype=float)
+    if sides is None:
+        sides = side_of_faces(state, n, d)
     selected = select_moving(
         state,
         n,
@@ -175,6 +193,7 @@ def fold_along_line(
         seed_face=seed_face,
         flap_mask=flap_mask,
         towards=towards,
+        sides=sides,
     )
     if isinstance(selected, LineFoldOutcome):
         return selected
@@ -182,6 +201,12 @@ def fold_along_line(
     ef = cp.edges_faces
 
     moved = reflect_moving(state, moving, n, d)
+    if incremental:
+        fast = _incremental_fold(
+            state, moved, n, d, sides, moving, hinges, moving_side, towards, verify
+        )
+        if fast is not None:
+            return fast
 
     # Provisional crease labels: hinges become U (folded, sense decided by the stack) or F.
     was_folded = np.abs(state.alpha[hinges]) >= 180.0 - 1e-9
@@ -255,6 +280,8 @@ def fold_along_line(
     rho = np.maximum(state.rho, np.abs(alpha) / 180.0)
     new_state = moved.evolve(alpha=alpha, rho=rho, pairs=pairs, above=above)
     _share_vertices_folded(new_state, moved, None)  # same transforms
+    if verify:
+        _mark_layers_checked(new_state)  # pairs from the geometry, order checked
     return LineFoldOutcome(True, Reason.OK, state=new_state, moving=moving, hinges=hinges)
 
 
@@ -300,6 +327,7 @@ def select_moving(
     flap_mask: np.ndarray | None = None,
     towards: int = 1,
     in_the_way: bool = True,
+    sides: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> LineFoldOutcome | tuple[np.ndarray, np.ndarray]:
     """Steps 1-3 of a fold along L: the moving set M and its hinge edges, or why not.
 
@@ -308,10 +336,11 @@ def select_moving(
     paper in the way of a swing ``towards`` if ``in_the_way``). Fails (a
     :class:`LineFoldOutcome`) when L crosses a face that has to move, nothing moves,
     moving paper is joined to fixed paper off L, or nothing holds the moving part.
+    ``sides``: :func:`side_of_faces` of this line, if the caller has it.
     """
     cp = state.cp
     n = np.asarray(n, dtype=float)
-    side, s = side_of_faces(state, n, d)
+    side, s = side_of_faces(state, n, d) if sides is None else sides
     on_line = _edges_on_line(cp, s)
     candidates = side == moving_side
     if scope == "all":
@@ -493,3 +522,336 @@ def _overlaps_flap(
         parts[f] is not None and parts[g].intersection(parts[f]).area > tol
         for f in partners.tolist()
     )
+
+
+# ----------------------------------------------------------------------------- incremental
+#: Lengths (relative to the CP's scale) that the incremental fold treats as clear-cut: an
+#: overlap (of two faces, or of two collinear edges) at most ``_TOUCH`` is a touch, one at
+#: least ``_CLEAR`` is real; anything in between, or a vertex closer than ``_CLEAR`` to the
+#: fold line without being on it, sends the fold to the full rebuild, whose arrangement
+#: decides such near-degenerate cases with its own tolerance.
+_TOUCH = 1e-8
+_CLEAR = 1e-6
+
+
+@dataclass(frozen=True)
+class _CPGeometry:
+    """Per-CP arrays of the incremental fold (the CP is immutable, so they are cached).
+
+    ``fv_t``: ``(K, F)`` vertex cycles padded by repeating the first vertex (harmless for
+    projections); ``e0``, ``e1``: ``(F, K)`` each side's ends, padded by repeating side 0
+    (a duplicated axis changes no separating-axis test); ``nx``, ``ny``: ``(K, F)`` unit
+    normals of those sides in paper coordinates; ``convex``: every face is convex (then two
+    faces overlap iff no side normal separates them); ``interior``: edges that join two
+    faces and are not the outline.
+    """
+
+    fv_t: np.ndarray
+    e0: np.ndarray
+    e1: np.ndarray
+    nx: np.ndarray
+    ny: np.ndarray
+    convex: bool
+    interior: np.ndarray
+
+
+_CP_GEOMETRY: weakref.WeakKeyDictionary[CreasePattern, _CPGeometry] = weakref.WeakKeyDictionary()
+
+
+def _cp_geometry(cp: CreasePattern) -> _CPGeometry:
+    got = _CP_GEOMETRY.get(cp)
+    if got is not None:
+        return got
+    k = max((len(f) for f in cp.faces_vertices), default=1)
+    fv = np.array([[*f, *[f[0]] * (k - len(f))] for f in cp.faces_vertices], dtype=np.int64)
+    e0 = fv.copy()
+    e1 = np.array([[*f[1:], f[0], *[f[1]] * (k - len(f))] for f in cp.faces_vertices])
+    e1 = e1.astype(np.int64).reshape(len(fv), k)
+    xy = cp.vertices_coords
+    vec = xy[e1] - xy[e0]
+    length = np.hypot(vec[..., 0], vec[..., 1])
+    normals = np.stack([-vec[..., 1], vec[..., 0]], axis=-1) / length[..., None]
+    # Convex: every turn of the (CCW) cycle is a left turn or straight.
+    tol = 1e-12 * cp.scale**2
+    convex = True
+    for f in cp.faces_vertices:
+        p = xy[list(f)]
+        a, b = np.roll(p, -1, axis=0) - p, np.roll(p, -2, axis=0) - np.roll(p, -1, axis=0)
+        if (a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0] < -tol).any():
+            convex = False
+            break
+    ef = cp.edges_faces
+    interior = (ef >= 0).all(axis=1) & ~cp.edges_is_boundary & (cp.edges_assignment != "B")
+    fv_t = np.ascontiguousarray(fv.T)
+    nx, ny = np.ascontiguousarray(normals[..., 0].T), np.ascontiguousarray(normals[..., 1].T)
+    for arr in (fv_t, e0, e1, nx, ny, interior):
+        arr.setflags(write=False)
+    got = _CP_GEOMETRY[cp] = _CPGeometry(fv_t, e0, e1, nx, ny, convex, interior)
+    return got
+
+
+def _incremental_fold(
+    state: FoldState,
+    moved: FoldState,
+    n: np.ndarray,
+    d: float,
+    sides: tuple[np.ndarray, np.ndarray],
+    moving: np.ndarray,
+    hinges: np.ndarray,
+    moving_side: int,
+    towards: int,
+    verify: bool,
+) -> LineFoldOutcome | None:
+    """Step 4-6 of a simple fold from the previous layer order (SPEC §4: "maintained
+    incrementally"), or None when the full rebuild has to decide.
+
+    Starting from a *checked* state (its pairs are its geometry's, its order valid):
+
+    * pairs inside the fixed part keep their order; pairs inside M keep overlapping and
+      their order reverses (M turns over); pairs between M and the rest all vanish (M
+      leaves the moving side) and the new ones are found by a separating-axis test of the
+      convex folded faces (numpy, every moved face against every fixed face off the
+      moving side, boxes first); M lies above them when it swings towards +z;
+    * the only layer constraints that can fail are those of a *hinge* crease (one whose
+      fold angle changes; all lie on L): every other constraint either involves one part
+      only, where a rigid motion (reflection with the stack turned over) keeps it, or
+      both parts on creases that stay inside their part, and those hold whenever M lies
+      wholly above (or below) the fixed faces it overlaps: two U-turns in disjoint
+      intervals of the stack never interleave (taco-taco), a face of the other part is
+      never between the two faces of a crease (taco-tortilla), the faces of the two sides
+      of a flat crease compare alike with the other part (tortilla-tortilla), and the
+      order of a triple with faces of both parts has no cycle (transitivity). So only
+      the hinges' constraints are built, from the edges on L (1-D intervals along L) and
+      the fixed faces L crosses, and checked against the new order with the families'
+      tables.
+
+    The full path (:func:`~fold_env.sim.constraints.build_layer_problem` over the whole
+    state) stays the reference: the property tests compare both on random programs.
+    """
+    cp = state.cp
+    if not _layers_checked(state):
+        return None
+    geo = _cp_geometry(cp)
+    if not geo.convex:
+        return None
+    side, s = sides
+    scale = cp.scale
+    touch, clear = _TOUCH * scale, _CLEAR * scale
+    if ((s != 0) & (np.abs(s) < clear)).any():
+        return None
+    n_f = cp.n_faces
+    ef = cp.edges_faces
+
+    # -- pairs: kept ones from the old order, new ones between M and the rest
+    old_p, old_a = state.pairs, state.above
+    if len(old_p):
+        mi = moving[old_p[:, 0]]
+        keep = mi == moving[old_p[:, 1]]
+        kept_p = old_p[keep]
+        kept_a = np.where(mi[keep], -old_a[keep], old_a[keep]).astype(np.int8)
+    else:
+        kept_p, kept_a = old_p, old_a
+    vf = moved.vertices_folded
+    mov = np.flatnonzero(moving)
+    fix = np.flatnonzero(~moving & (side != moving_side))
+    # Face-minor layout ((K, F) arrays): numpy's inner loops then run over faces or
+    # pairs, not over the 2 coordinates or the K sides.
+    px, py = vf[:, 0][geo.fv_t], vf[:, 1][geo.fv_t]  # (K, F) polygon corners
+    lox, hix, loy, hiy = px.min(axis=0), px.max(axis=0), py.min(axis=0), py.max(axis=0)
+    bx = np.minimum.outer(hix[mov], hix[fix]) - np.maximum.outer(lox[mov], lox[fix])
+    by = np.minimum.outer(hiy[mov], hiy[fix]) - np.maximum.outer(loy[mov], loy[fix])
+    ci, cj = np.nonzero((bx > touch) & (by > touch))
+    fa, fb = mov[ci], fix[cj]
+    if len(fa):
+        # Separating axes: each face's side normals, folded (rotated or mirrored). Both
+        # directions of every candidate pair in one pass: columns (a, b) then (b, a).
+        mats = moved.faces_matrix
+        ax = mats[:, 0, 0] * geo.nx + mats[:, 0, 1] * geo.ny  # (K, F)
+        ay = mats[:, 1, 0] * geo.nx + mats[:, 1, 1] * geo.ny
+        own = ax[:, None] * px[None] + ay[:, None] * py[None]  # (K axes, K corners, F)
+        own_lo, own_hi = own.min(axis=1), own.max(axis=1)
+        x, y = np.concatenate([fa, fb]), np.concatenate([fb, fa])
+        # y's corners on x's axes: (K, K, 2P). take() keeps the pair axis innermost in
+        # memory (``a[:, idx]`` would not, and numpy's inner loops would run over K).
+        other = ax.take(x, axis=1)[:, None] * px.take(y, axis=1)[None]
+        other += ay.take(x, axis=1)[:, None] * py.take(y, axis=1)[None]
+        ov = np.minimum(own_hi.take(x, axis=1), other.max(axis=1))
+        ov -= np.maximum(own_lo.take(x, axis=1), other.min(axis=1))
+        ov = ov.min(axis=0)
+        depth = np.minimum(ov[: len(fa)], ov[len(fa) :])
+        if ((depth > touch) & (depth < clear)).any():
+            return None
+        hit = depth >= clear
+        fa, fb = fa[hit], fb[hit]
+    i_new, j_new = np.minimum(fa, fb), np.maximum(fa, fb)
+    a_new = np.where(moving[i_new], towards, -towards).astype(np.int8)
+    keys = np.concatenate([kept_p[:, 0] * n_f + kept_p[:, 1], i_new * n_f + j_new])
+    vals = np.concatenate([kept_a, a_new])
+    order = np.argsort(keys, kind="stable")
+    keys, vals = keys[order], vals[order]
+
+    def order_of(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """+1 where x is above y, -1 below, 0 where they do not overlap."""
+        q = np.minimum(x, y) * n_f + np.maximum(x, y)
+        if len(keys) == 0:
+            return np.zeros(len(q), dtype=np.int8)
+        k = np.minimum(np.searchsorted(keys, q), len(keys) - 1)
+        found = keys[k] == q
+        return np.where(found, vals[k] * np.where(x < y, 1, -1), 0).astype(np.int8)
+
+    # -- hinge crease angles: V iff the moving face lies on the fixed face's front side
+    was_folded = np.abs(state.alpha[hinges]) >= 180.0 - 1e-9
+    h_a, h_b = ef[hinges, 0], ef[hinges, 1]
+    h_mov = np.where(moving[h_a], h_a, h_b)
+    h_fix = np.where(moving[h_a], h_b, h_a)
+    mov_above = order_of(h_mov, h_fix)
+    if (mov_above[~was_folded] == 0).any():
+        return None  # a hinge's faces must overlap once folded: let the rebuild say why
+    orient = moved.faces_orientation
+    alpha = state.alpha.copy()
+    alpha[hinges] = np.where(
+        was_folded, 0.0, np.where(mov_above.astype(np.int64) * orient[h_fix] > 0, 180.0, -180.0)
+    )
+
+    if verify:
+        bad = _hinge_violations(
+            cp, geo, vf, n, s, side, moving, moving_side, hinges, order_of, touch, clear
+        )
+        if bad is None:
+            return None
+        if bad:
+            kind, faces, edges = bad
+            return LineFoldOutcome(
+                False,
+                Reason.NO_LAYER_ORDER,
+                moving=moving,
+                attribution=Attribution(
+                    faces=faces,
+                    edges=edges,
+                    message=f"the folded paper would pass through itself ({kind})",
+                ),
+            )
+    pairs = np.empty((len(keys), 2), dtype=np.int64)
+    pairs[:, 0], pairs[:, 1] = keys // n_f, keys % n_f
+    rho = np.maximum(state.rho, np.abs(alpha) / 180.0)
+    new_state = moved.evolve(alpha=alpha, rho=rho, pairs=pairs, above=vals)
+    if verify:
+        _mark_layers_checked(new_state)
+    return LineFoldOutcome(True, Reason.OK, state=new_state, moving=moving, hinges=hinges)
+
+
+def _hinge_violations(
+    cp: CreasePattern,
+    geo: _CPGeometry,
+    vf: np.ndarray,
+    n: np.ndarray,
+    s: np.ndarray,
+    side: np.ndarray,
+    moving: np.ndarray,
+    moving_side: int,
+    hinges: np.ndarray,
+    order_of: Callable[[np.ndarray, np.ndarray], np.ndarray],
+    touch: float,
+    clear: float,
+) -> tuple[str, tuple[int, ...], tuple[int, ...]] | tuple[()] | None:
+    """The layer constraints of the hinge creases in the folded state, checked against
+    the new order: ``()`` when all hold, else the first violated family (in
+    :data:`~fold_env.sim.constraints.KINDS` order, as the full check reports it) and the
+    faces and edges of every violated constraint; None when the geometry is not clear-cut (or a constraint names two
+    faces that do not overlap): then the full rebuild decides.
+
+    Built as :func:`~fold_env.sim.constraints.build_layer_problem` builds them, restricted
+    to L: two creases on L that overlap along it give taco-taco (both folded, faces on the
+    same side), taco-tortilla (one folded: the flat one's face on the taco's side) or
+    tortilla-tortilla (both flat: faces paired by side); a fixed face that L crosses
+    spans every crease on L it overlaps (taco-tortilla, or tortilla-tortilla with C = D).
+    """
+    from .constraints import KINDS
+
+    ef = cp.edges_faces
+    ev = cp.edges_vertices
+    on_line = _edges_on_line(cp, s) & geo.interior
+    el = np.flatnonzero(on_line)
+    is_hinge = np.zeros(cp.n_edges, dtype=bool)
+    is_hinge[hinges] = True
+    new_side = np.where(moving, -moving_side, side).astype(np.int64)
+    fa, fb = ef[el, 0], ef[el, 1]
+    sa, sb = new_side[fa], new_side[fb]
+    if (sa == 0).any() or (sb == 0).any():
+        return None
+    taco = sa == sb
+    tdir = np.array([-n[1], n[0]])
+    t = vf @ tdir
+    t0 = np.minimum(t[ev[el, 0]], t[ev[el, 1]])
+    t1 = np.maximum(t[ev[el, 0]], t[ev[el, 1]])
+    hin = is_hinge[el]
+    rows: list[tuple[int, np.ndarray, np.ndarray]] = []  # (kind, faces (m, 4), edges (m, 2))
+
+    # -- crease x crease on L, one of them a hinge
+    x, y = np.triu_indices(len(el), 1)
+    sel = hin[x] | hin[y]
+    x, y = x[sel], y[sel]
+    ov = np.minimum(t1[x], t1[y]) - np.maximum(t0[x], t0[y])
+    if ((ov > touch) & (ov < clear)).any():
+        return None
+    x, y = x[ov >= clear], y[ov >= clear]
+    edges_xy = np.stack([el[x], el[y]], axis=1)
+    m = taco[x] & taco[y] & (sa[x] == sa[y])
+    rows.append((TACO_TACO, np.stack([fa[x], fb[x], fa[y], fb[y]], axis=1)[m], edges_xy[m]))
+    for tk, fl, e2 in ((x, y, edges_xy), (y, x, edges_xy[:, ::-1])):
+        m = taco[tk] & ~taco[fl]
+        c = np.where(sa[fl] == sa[tk], fa[fl], fb[fl])
+        f4 = np.stack([fa[tk], fb[tk], c, c], axis=1)[m]
+        rows.append((TACO_TORTILLA, f4, e2[m]))
+    m = ~taco[x] & ~taco[y]
+    same = sa[y] == sa[x]
+    c = np.where(same, fa[y], fb[y])
+    dd = np.where(same, fb[y], fa[y])
+    rows.append((TORTILLA_TORTILLA, np.stack([fa[x], fb[x], c, dd], axis=1)[m], edges_xy[m]))
+
+    # -- hinge x fixed face that L crosses (it spans the hinge where their spans overlap)
+    crossed = np.flatnonzero(side == 0)
+    hx = np.flatnonzero(hin)
+    if len(crossed) and len(hx):
+        a0, a1 = geo.e0[crossed], geo.e1[crossed]  # (C, K)
+        s0, s1 = s[a0], s[a1]
+        ta, tb = t[a0], t[a1]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            tc = ta + (tb - ta) * s0 / (s0 - s1)
+        at = np.where((s0 < 0) != (s1 < 0), tc, np.nan)
+        at = np.where(s0 == 0, ta, at)
+        at = np.where(s1 == 0, tb, at)
+        c_lo, c_hi = np.nanmin(at, axis=1), np.nanmax(at, axis=1)
+        ov = np.minimum(t1[hx][:, None], c_hi[None]) - np.maximum(t0[hx][:, None], c_lo[None])
+        if ((ov > touch) & (ov < clear)).any():
+            return None
+        hi_, ci_ = np.nonzero(ov >= clear)
+        h, cf = hx[hi_], crossed[ci_]
+        e2 = np.stack([el[h], np.full(len(h), -1)], axis=1)
+        f4 = np.stack([fa[h], fb[h], cf, cf], axis=1)
+        rows.append((TACO_TORTILLA, f4[taco[h]], e2[taco[h]]))
+        rows.append((TORTILLA_TORTILLA, f4[~taco[h]], e2[~taco[h]]))
+
+    tab = constraint_tables()
+    first_kind = len(KINDS)
+    bad_faces: set[int] = set()
+    bad_edges: set[int] = set()
+    for kind, f4, e2 in rows:
+        if len(f4) == 0:
+            continue
+        lits = LITERALS[kind]
+        code = np.full(len(f4), tab.base[kind], dtype=np.int64)
+        for k, (px, py) in enumerate(lits):
+            o = order_of(f4[:, px], f4[:, py])
+            if (o == 0).any():
+                return None
+            code += np.where(o > 0, 1, 2) * int(tab.pow3[k])
+        bad = tab.conflict[code]
+        if bad.any():
+            n_lit_faces = 3 if kind == TACO_TORTILLA else 4
+            bad_faces.update(int(f) for f in f4[bad][:, :n_lit_faces].ravel())
+            bad_edges.update(int(e) for e in e2[bad].ravel() if e >= 0)
+            first_kind = min(first_kind, kind)
+    if first_kind == len(KINDS):
+        return ()
+    return KINDS[first_kind], tuple(sorted(bad_faces)), tuple(sorted(bad_edges))

@@ -46,44 +46,80 @@ def view_matrix(psi: int, flipped: bool) -> np.ndarray:
     return rot
 
 
-#: Per CP: ``(face, vertices, their paper coordinates)`` for every face that is the first
-#: (in face order) to contain some vertices; depends on the CP only.
-_FIRST_FACES: weakref.WeakKeyDictionary[CreasePattern, list] = weakref.WeakKeyDictionary()
+#: Per CP: for every vertex, the first face (in face order) that contains it (-1: none)
+#: and its paper coordinates; depends on the CP only.
+_FIRST_FACES: weakref.WeakKeyDictionary[CreasePattern, tuple[np.ndarray, np.ndarray]] = (
+    weakref.WeakKeyDictionary()
+)
 
 
-def _first_faces(cp: CreasePattern) -> list[tuple[int, np.ndarray, np.ndarray]]:
+def _first_faces(cp: CreasePattern) -> tuple[np.ndarray, np.ndarray]:
     got = _FIRST_FACES.get(cp)
     if got is None:
-        got = []
-        seen = np.zeros(cp.n_vertices, dtype=bool)
-        for f, cyc in enumerate(cp.faces_vertices):
-            idx = np.asarray(cyc)
-            new = idx[~seen[idx]]
-            if len(new):
-                got.append((f, new, cp.vertices_coords[new]))
-                seen[new] = True
-        _FIRST_FACES[cp] = got
+        first = np.full(cp.n_vertices, -1, dtype=np.int64)
+        for f in range(cp.n_faces - 1, -1, -1):  # the lowest face wins
+            first[np.asarray(cp.faces_vertices[f], dtype=np.int64)] = f
+        placed = first >= 0
+        coords = np.where(placed[:, None], cp.vertices_coords, 0.0)
+        for arr in (first, coords):
+            arr.setflags(write=False)
+        got = _FIRST_FACES[cp] = (first, coords)
     return got
 
 
-def _share_vertices_folded(state: FoldState, base: FoldState, changed: np.ndarray | None) -> None:
-    """Fill ``state.vertices_folded`` from ``base``'s, recomputing only the vertices whose
-    first face is in the face mask ``changed`` (None: none).
+def _place_vertices(cp: CreasePattern, mats: np.ndarray, trans: np.ndarray) -> np.ndarray:
+    """Folded position of every vertex through its first face, ``A x + t``.
 
-    Every other face of ``state`` must carry exactly ``base``'s transform (the same numbers),
-    so each vertex gets the very value :attr:`FoldState.vertices_folded` would compute.
+    Written out per coordinate (no BLAS call, whose summation order may differ with the
+    array's size or alignment): the same transform always gives the same bits, which lets
+    a fold reuse the vertices of the faces it does not move.
+    """
+    first, xy = _first_faces(cp)
+    f = np.maximum(first, 0)
+    m, t = mats[f], trans[f]
+    x, y = xy[:, 0], xy[:, 1]
+    out = np.empty((len(first), 2))
+    out[:, 0] = m[:, 0, 0] * x + m[:, 0, 1] * y + t[:, 0]
+    out[:, 1] = m[:, 1, 0] * x + m[:, 1, 1] * y + t[:, 1]
+    out[first < 0] = 0.0
+    return out
+
+
+def _share_vertices_folded(state: FoldState, base: FoldState, changed: np.ndarray | None) -> None:
+    """Fill ``state.vertices_folded`` from ``base``'s when no face moved (``changed`` None
+    or empty), else compute it (vectorized: one pass over the vertices).
+
+    Every face of ``state`` outside ``changed`` must carry exactly ``base``'s transform, so
+    each vertex gets the very value :attr:`FoldState.vertices_folded` would compute.
     """
     if "vertices_folded" in state.__dict__:
         return
-    prev = base.vertices_folded
     if changed is None or not np.any(changed):
-        state.__dict__["vertices_folded"] = prev
+        state.__dict__["vertices_folded"] = base.vertices_folded
         return
-    out = prev.copy()
-    for f, new, coords in _first_faces(state.cp):
-        if changed[f]:
-            out[new] = coords @ state.faces_matrix[f].T + state.faces_translation[f]
-    state.__dict__["vertices_folded"] = _ro(out)
+    state.__dict__["vertices_folded"] = _ro(
+        _place_vertices(state.cp, state.faces_matrix, state.faces_translation)
+    )
+
+
+#: ``FoldState.__dict__`` key of the mark "layers checked": the state's ``pairs`` are
+#: exactly its geometry's overlapping face pairs and ``above`` satisfies every layer
+#: constraint of its current creases (what :func:`~fold_env.sim.verify.verify_state`'s
+#: layer check establishes). The incremental fold builds on marked states only.
+_CHECKED = "_layers_checked"
+
+#: Fields whose change keeps the mark: the view, the step count and crease memory do not
+#: enter the layer problem.
+_KEEPS_CHECK = frozenset({"psi", "flipped", "t", "rho"})
+
+
+def _mark_layers_checked(state: FoldState) -> FoldState:
+    state.__dict__[_CHECKED] = True
+    return state
+
+
+def _layers_checked(state: FoldState) -> bool:
+    return bool(state.__dict__.get(_CHECKED, False))
 
 
 def _ro(a: np.ndarray) -> np.ndarray:
@@ -112,7 +148,7 @@ class FoldState:
     def initial(cls, cp: CreasePattern, *, rho: np.ndarray | None = None) -> FoldState:
         """The unfolded sheet: α = 0, identity transforms, no overlaps."""
         n_e, n_f = cp.n_edges, cp.n_faces
-        return cls(
+        state = cls(
             cp=cp,
             alpha=_ro(np.zeros(n_e)),
             rho=_ro(np.zeros(n_e) if rho is None else np.asarray(rho, dtype=float).copy()),
@@ -121,6 +157,8 @@ class FoldState:
             pairs=_ro(np.zeros((0, 2), dtype=np.int64)),
             above=_ro(np.zeros(0, dtype=np.int8)),
         )
+        # The faces of a crease pattern tile the sheet: none overlap, nothing to order.
+        return _mark_layers_checked(state)
 
     def evolve(self, **changes: Any) -> FoldState:
         """A new state with some fields replaced (arrays are frozen on the way in)."""
@@ -138,7 +176,14 @@ class FoldState:
         }
         for key, value in changes.items():
             data[key] = _ro(np.asarray(value)) if isinstance(value, np.ndarray) else value
-        return FoldState(**data)
+        new = FoldState(**data)
+        if "faces_matrix" not in changes and "faces_translation" not in changes:
+            for derived in ("faces_orientation", "vertices_folded"):  # same transforms
+                if derived in self.__dict__:
+                    new.__dict__[derived] = self.__dict__[derived]
+        if _layers_checked(self) and _KEEPS_CHECK.issuperset(changes):
+            _mark_layers_checked(new)
+        return new
 
     # ------------------------------------------------------------------ derived
     @cached_property
@@ -149,11 +194,7 @@ class FoldState:
     @cached_property
     def vertices_folded(self) -> np.ndarray:
         """Folded vertex positions in the model frame (through each vertex's first face)."""
-        cp = self.cp
-        out = np.zeros((cp.n_vertices, 2))
-        for f, new, coords in _first_faces(cp):
-            out[new] = coords @ self.faces_matrix[f].T + self.faces_translation[f]
-        return _ro(out)
+        return _ro(_place_vertices(self.cp, self.faces_matrix, self.faces_translation))
 
     @property
     def view(self) -> np.ndarray:

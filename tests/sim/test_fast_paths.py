@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 from scipy.sparse import coo_matrix
@@ -95,7 +97,10 @@ def test_shared_vertices_folded_equal_fresh() -> None:
             r = sim.step(cp, state, action)
             if not r.valid:
                 continue
-            fresh = r.next_state.evolve()  # same fields, nothing cached
+            nxt = r.next_state
+            fresh = FoldState(  # same fields, nothing cached
+                **{f.name: getattr(nxt, f.name) for f in dataclasses.fields(FoldState)}
+            )
             assert "vertices_folded" not in fresh.__dict__
             assert r.next_state.vertices_folded.tobytes() == fresh.vertices_folded.tobytes()
             n_checked += 1

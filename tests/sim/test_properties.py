@@ -109,10 +109,26 @@ token_programs = st.sampled_from(sorted(cps())).flatmap(
 )
 
 
-def _check_result(state: FoldState, r: StepResult, unchecked: StepResult) -> None:
-    """The invariants of one step (``unchecked``: the same step without the layer check)."""
+def _check_result(
+    state: FoldState, r: StepResult, unchecked: StepResult, rebuilt: StepResult | None = None
+) -> None:
+    """The invariants of one step (``unchecked``: the same step without the layer check;
+    ``rebuilt``: the same step with the whole layer problem rebuilt, the reference of the
+    incremental layer maintenance: same verdict, same reason, same attribution of a layer
+    failure, ``==`` next state)."""
     n_e = state.cp.n_edges
     event(r.reason.value)
+    if rebuilt is not None:
+        assert (r.valid, r.reason) == (rebuilt.valid, rebuilt.reason), (
+            r.info["attribution"],
+            rebuilt.info["attribution"],
+        )
+        if r.reason is Reason.NO_LAYER_ORDER:
+            mine, ref = r.info["attribution"], rebuilt.info["attribution"]
+            assert (mine["faces"], mine["edges"]) == (ref["faces"], ref["edges"])
+        if r.valid:
+            assert r.next_state == rebuilt.next_state
+            assert np.array_equal(r.next_state.pairs, rebuilt.next_state.pairs)
     if not r.valid:
         assert r.next_state is state
         assert r.mask.shape == (n_e,) and r.mask.dtype == bool and not r.mask.any()
@@ -146,7 +162,7 @@ def _replay(cp: CreasePattern, vectors: list[list[int]]) -> list[FoldState]:
 def test_random_token_sequences(program: tuple[str, list[list[int]]]) -> None:
     name, vectors = program
     cp = cps()[name]
-    sim, fast = Level0Sim(), Level0Sim(verify=False)
+    sim, fast, full = Level0Sim(), Level0Sim(verify=False), Level0Sim(incremental=False)
     state = FoldState.initial(cp)
     states = [state]
     for vec in vectors:
@@ -155,7 +171,7 @@ def test_random_token_sequences(program: tuple[str, list[list[int]]]) -> None:
         except ActionParseError:
             act = None
         r = sim.step(cp, state, vec)
-        _check_result(state, r, fast.step(cp, state, vec))
+        _check_result(state, r, fast.step(cp, state, vec), full.step(cp, state, vec))
         if act is None:
             assert not r.valid and r.reason is Reason.BAD_TOKEN
         else:
@@ -199,7 +215,7 @@ LINE_OPS = [
 @prop_settings(80)
 @given(st.data())
 def test_random_line_programs(data: st.DataObject) -> None:
-    sim, fast = Level0Sim(), Level0Sim(verify=False)
+    sim, fast, full = Level0Sim(), Level0Sim(verify=False), Level0Sim(incremental=False)
     state = FoldState.initial(unit_square())
     states, actions = [state], [None]
     for _ in range(data.draw(st.integers(1, 6), label="steps")):
@@ -235,7 +251,12 @@ def test_random_line_programs(data: st.DataObject) -> None:
                     kw["flap_point"] = p.tolist()
             line = [n.tolist(), d]
             r = sim.fold_line(state, line, op=op, **kw)
-            _check_result(state, r, fast.fold_line(state, line, op=op, **kw))
+            _check_result(
+                state,
+                r,
+                fast.fold_line(state, line, op=op, **kw),
+                full.fold_line(state, line, op=op, **kw),
+            )
             action = {"op": op, "line": line, **kw}
         if r.valid:
             state = r.next_state
