@@ -26,15 +26,16 @@ The result is a :class:`LineFoldOutcome` — a new state or a reason with attrib
 
 from __future__ import annotations
 
+import math
 import weakref
 from collections import deque
-from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..cp.pattern import CreasePattern
 from .constraints import (
+    KINDS,
     LITERALS,
     TACO_TACO,
     TACO_TORTILLA,
@@ -73,50 +74,30 @@ class LineFoldOutcome:
 
 def line_through(p: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, float]:
     """Unit normal n (pointing left of p -> q) and offset d of the line through p and q."""
-    v = np.asarray(q, float) - np.asarray(p, float)
-    n = np.array([-v[1], v[0]]) / np.hypot(*v)
-    return n, float(n @ p)
-
-
-#: Per CP: the face cycles as CSR (offsets, concatenated vertices); CP-only data.
-_FACES_CSR: weakref.WeakKeyDictionary[CreasePattern, tuple[np.ndarray, np.ndarray]] = (
-    weakref.WeakKeyDictionary()
-)
-
-
-def _faces_csr(cp: CreasePattern) -> tuple[np.ndarray, np.ndarray]:
-    got = _FACES_CSR.get(cp)
-    if got is None:
-        off = np.zeros(cp.n_faces + 1, dtype=np.int64)
-        np.cumsum([len(f) for f in cp.faces_vertices], out=off[1:])
-        flat = (
-            np.concatenate([np.asarray(f) for f in cp.faces_vertices])
-            if cp.n_faces
-            else np.zeros(0, int)
-        )
-        off.setflags(write=False)
-        flat.setflags(write=False)
-        got = _FACES_CSR[cp] = (off, flat)
-    return got
+    (px, py), (qx, qy) = (float(c) for c in p), (float(c) for c in q)
+    norm = math.hypot(qx - px, qy - py)
+    nx, ny = -(qy - py) / norm, (qx - px) / norm
+    return np.array([nx, ny]), nx * px + ny * py
 
 
 def side_of_faces(state: FoldState, n: np.ndarray, d: float) -> tuple[np.ndarray, np.ndarray]:
     """Per face: +1 positive side, −1 negative, 0 crossed; and per-vertex signed distances."""
     cp = state.cp
     tol = ON_LINE_RTOL * cp.scale
-    s = state.vertices_folded @ n - d
-    s = np.where(np.abs(s) <= tol, 0.0, s)
-    off, flat = _faces_csr(cp)
-    vals = s[flat]
-    hi = np.maximum.reduceat(vals, off[:-1]) if cp.n_faces else np.zeros(0)
-    lo = np.minimum.reduceat(vals, off[:-1]) if cp.n_faces else np.zeros(0)
-    side = np.where(lo >= 0, 1, np.where(hi <= 0, -1, 0))
-    return side.astype(np.int8), s
+    vf = state.vertices_folded
+    s = vf[:, 0] * float(n[0]) + vf[:, 1] * float(n[1])
+    s -= d
+    s[np.abs(s) <= tol] = 0.0
+    if cp.n_faces == 0:
+        return np.zeros(0, dtype=np.int8), s
+    vals = s.take(_cp_geometry(cp).fv_t)  # (K, F), padded with repeated corners
+    side = (vals.min(axis=0) >= 0).view(np.int8) - (vals.max(axis=0) <= 0).view(np.int8)
+    return side, s
 
 
 def _edges_on_line(cp: CreasePattern, s: np.ndarray) -> np.ndarray:
-    ev = cp.edges_vertices
-    return (s[ev[:, 0]] == 0) & (s[ev[:, 1]] == 0)
+    geo = _cp_geometry(cp)
+    return (s.take(geo.ev0) == 0) & (s.take(geo.ev1) == 0)
 
 
 def geometry_of(state: FoldState) -> FlatGeometry:
@@ -132,8 +113,9 @@ def geometry_of(state: FoldState) -> FlatGeometry:
 
 
 def _reflect(n: np.ndarray, d: float) -> tuple[np.ndarray, np.ndarray]:
-    r = np.eye(2) - 2.0 * np.outer(n, n)
-    return r, 2.0 * d * n
+    nx, ny = float(n[0]), float(n[1])
+    r = np.array([[1.0 - 2.0 * nx * nx, -2.0 * nx * ny], [-2.0 * nx * ny, 1.0 - 2.0 * ny * ny]])
+    return r, np.array([2.0 * d * nx, 2.0 * d * ny])
 
 
 def reflect_moving(state: FoldState, moving: np.ndarray, n: np.ndarray, d: float) -> FoldState:
@@ -203,9 +185,9 @@ def fold_along_line(
     moved = reflect_moving(state, moving, n, d)
     if incremental:
         fast = _incremental_fold(
-            state, moved, n, d, sides, moving, hinges, moving_side, towards, verify
+            state, moved, n, sides, moving, hinges, moving_side, towards, verify
         )
-        if fast is not None:
+        if isinstance(fast, LineFoldOutcome):
             return fast
 
     # Provisional crease labels: hinges become U (folded, sense decided by the stack) or F.
@@ -385,11 +367,8 @@ def select_moving(
         )
 
     # No tearing: edges between M and the rest lie on L.
-    ef = cp.edges_faces
-    both = (ef >= 0).all(axis=1)
-    m_left = np.where(ef[:, 0] >= 0, moving[ef[:, 0]], False)
-    m_right = np.where(ef[:, 1] >= 0, moving[ef[:, 1]], False)
-    cut = both & (m_left != m_right)
+    geo = _cp_geometry(cp)
+    cut = geo.both & (moving.take(geo.ef0) != moving.take(geo.ef1))
     torn = np.flatnonzero(cut & ~on_line)
     if len(torn):
         return LineFoldOutcome(
@@ -543,7 +522,9 @@ class _CPGeometry:
     (a duplicated axis changes no separating-axis test); ``nx``, ``ny``: ``(K, F)`` unit
     normals of those sides in paper coordinates; ``convex``: every face is convex (then two
     faces overlap iff no side normal separates them); ``interior``: edges that join two
-    faces and are not the outline.
+    faces and are not the outline; ``ev0``, ``ev1``: the edges' ends (contiguous);
+    ``ef0``, ``ef1``: their left and right faces (0 where none); ``both``: edges with two
+    faces.
     """
 
     fv_t: np.ndarray
@@ -553,6 +534,11 @@ class _CPGeometry:
     ny: np.ndarray
     convex: bool
     interior: np.ndarray
+    ev0: np.ndarray
+    ev1: np.ndarray
+    ef0: np.ndarray
+    ef1: np.ndarray
+    both: np.ndarray
 
 
 _CP_GEOMETRY: weakref.WeakKeyDictionary[CreasePattern, _CPGeometry] = weakref.WeakKeyDictionary()
@@ -563,6 +549,7 @@ def _cp_geometry(cp: CreasePattern) -> _CPGeometry:
     if got is not None:
         return got
     k = max((len(f) for f in cp.faces_vertices), default=1)
+    ef = cp.edges_faces
     fv = np.array([[*f, *[f[0]] * (k - len(f))] for f in cp.faces_vertices], dtype=np.int64)
     e0 = fv.copy()
     e1 = np.array([[*f[1:], f[0], *[f[1]] * (k - len(f))] for f in cp.faces_vertices])
@@ -580,13 +567,17 @@ def _cp_geometry(cp: CreasePattern) -> _CPGeometry:
         if (a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0] < -tol).any():
             convex = False
             break
-    ef = cp.edges_faces
     interior = (ef >= 0).all(axis=1) & ~cp.edges_is_boundary & (cp.edges_assignment != "B")
     fv_t = np.ascontiguousarray(fv.T)
     nx, ny = np.ascontiguousarray(normals[..., 0].T), np.ascontiguousarray(normals[..., 1].T)
-    for arr in (fv_t, e0, e1, nx, ny, interior):
+    ev0 = np.ascontiguousarray(cp.edges_vertices[:, 0])
+    ev1 = np.ascontiguousarray(cp.edges_vertices[:, 1])
+    ef0, ef1 = np.maximum(ef[:, 0], 0), np.maximum(ef[:, 1], 0)
+    both = (ef >= 0).all(axis=1)
+    arrays = (fv_t, e0, e1, nx, ny, interior, ev0, ev1, ef0, ef1, both)
+    for arr in arrays:
         arr.setflags(write=False)
-    got = _CP_GEOMETRY[cp] = _CPGeometry(fv_t, e0, e1, nx, ny, convex, interior)
+    got = _CP_GEOMETRY[cp] = _CPGeometry(*arrays[:5], convex, *arrays[5:])
     return got
 
 
@@ -594,16 +585,15 @@ def _incremental_fold(
     state: FoldState,
     moved: FoldState,
     n: np.ndarray,
-    d: float,
     sides: tuple[np.ndarray, np.ndarray],
     moving: np.ndarray,
     hinges: np.ndarray,
     moving_side: int,
     towards: int,
     verify: bool,
-) -> LineFoldOutcome | None:
+) -> LineFoldOutcome | str:
     """Step 4-6 of a simple fold from the previous layer order (SPEC §4: "maintained
-    incrementally"), or None when the full rebuild has to decide.
+    incrementally"), or a string saying why the full rebuild has to decide instead.
 
     Starting from a *checked* state (its pairs are its geometry's, its order valid):
 
@@ -623,102 +613,98 @@ def _incremental_fold(
       order of a triple with faces of both parts has no cycle (transitivity). So only
       the hinges' constraints are built, from the edges on L (1-D intervals along L) and
       the fixed faces L crosses, and checked against the new order with the families'
-      tables.
+      tables. A hinge's own crease sense follows from the stacking (step 5), so its unit
+      constraint holds by construction.
 
     The full path (:func:`~fold_env.sim.constraints.build_layer_problem` over the whole
     state) stays the reference: the property tests compare both on random programs.
+    Every step here is a fixed handful of numpy calls (no Python loop over faces or
+    pairs): at tens of faces their per-call overhead, not the arithmetic, is the cost.
     """
-    cp = state.cp
     if not _layers_checked(state):
-        return None
+        return "the state's layers are not known to be checked"
+    cp = state.cp
     geo = _cp_geometry(cp)
     if not geo.convex:
-        return None
+        return "a face of the crease pattern is not convex"
     side, s = sides
-    scale = cp.scale
-    touch, clear = _TOUCH * scale, _CLEAR * scale
-    if ((s != 0) & (np.abs(s) < clear)).any():
-        return None
+    touch, clear = _TOUCH * cp.scale, _CLEAR * cp.scale
+    a_s = np.abs(s)
+    if ((a_s < clear) & (a_s > 0)).any():
+        return "a vertex lies a hair off the fold line"
     n_f = cp.n_faces
-    ef = cp.edges_faces
 
-    # -- pairs: kept ones from the old order, new ones between M and the rest
-    old_p, old_a = state.pairs, state.above
-    if len(old_p):
-        mi = moving[old_p[:, 0]]
-        keep = mi == moving[old_p[:, 1]]
-        kept_p = old_p[keep]
-        kept_a = np.where(mi[keep], -old_a[keep], old_a[keep]).astype(np.int8)
-    else:
-        kept_p, kept_a = old_p, old_a
+    # -- new pairs: moved faces against the fixed faces off the moving side
     vf = moved.vertices_folded
+    poly = vf.T.take(geo.fv_t, axis=1)  # (2, K, F) corners, face-minor: numpy's inner
+    lo, hi = poly.min(axis=1), poly.max(axis=1)  # loops then run over faces or pairs
     mov = np.flatnonzero(moving)
     fix = np.flatnonzero(~moving & (side != moving_side))
-    # Face-minor layout ((K, F) arrays): numpy's inner loops then run over faces or
-    # pairs, not over the 2 coordinates or the K sides.
-    px, py = vf[:, 0][geo.fv_t], vf[:, 1][geo.fv_t]  # (K, F) polygon corners
-    lox, hix, loy, hiy = px.min(axis=0), px.max(axis=0), py.min(axis=0), py.max(axis=0)
-    bx = np.minimum.outer(hix[mov], hix[fix]) - np.maximum.outer(lox[mov], lox[fix])
-    by = np.minimum.outer(hiy[mov], hiy[fix]) - np.maximum.outer(loy[mov], loy[fix])
-    ci, cj = np.nonzero((bx > touch) & (by > touch))
-    fa, fb = mov[ci], fix[cj]
+    box = np.minimum(hi.take(mov, axis=1)[:, :, None], hi.take(fix, axis=1)[:, None])
+    box -= np.maximum(lo.take(mov, axis=1)[:, :, None], lo.take(fix, axis=1)[:, None])
+    ci, cj = np.nonzero((box > touch).all(axis=0))
+    fa, fb = mov.take(ci), fix.take(cj)
     if len(fa):
-        # Separating axes: each face's side normals, folded (rotated or mirrored). Both
-        # directions of every candidate pair in one pass: columns (a, b) then (b, a).
-        mats = moved.faces_matrix
-        ax = mats[:, 0, 0] * geo.nx + mats[:, 0, 1] * geo.ny  # (K, F)
-        ay = mats[:, 1, 0] * geo.nx + mats[:, 1, 1] * geo.ny
+        # Separating axes: every side normal of both faces (folded: rotated or mirrored).
+        m = moved.faces_matrix.reshape(n_f, 4).T  # rows a00, a01, a10, a11
+        ax = m[0] * geo.nx + m[1] * geo.ny  # (K, F)
+        ay = m[2] * geo.nx + m[3] * geo.ny
+        px, py = poly[0], poly[1]
         own = ax[:, None] * px[None] + ay[:, None] * py[None]  # (K axes, K corners, F)
         own_lo, own_hi = own.min(axis=1), own.max(axis=1)
-        x, y = np.concatenate([fa, fb]), np.concatenate([fb, fa])
-        # y's corners on x's axes: (K, K, 2P). take() keeps the pair axis innermost in
-        # memory (``a[:, idx]`` would not, and numpy's inner loops would run over K).
-        other = ax.take(x, axis=1)[:, None] * px.take(y, axis=1)[None]
-        other += ay.take(x, axis=1)[:, None] * py.take(y, axis=1)[None]
-        ov = np.minimum(own_hi.take(x, axis=1), other.max(axis=1))
-        ov -= np.maximum(own_lo.take(x, axis=1), other.min(axis=1))
-        ov = ov.min(axis=0)
-        depth = np.minimum(ov[: len(fa)], ov[len(fa) :])
+
+        def overlap(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+            """Least overlap of the projections of faces x and y on x's axes (per pair).
+            take() keeps the pair axis innermost in memory (``a[:, idx]`` would not)."""
+            other = ax.take(x, axis=1)[:, None] * px.take(y, axis=1)[None]
+            other += ay.take(x, axis=1)[:, None] * py.take(y, axis=1)[None]
+            ov = np.minimum(own_hi.take(x, axis=1), other.max(axis=1))
+            ov -= np.maximum(own_lo.take(x, axis=1), other.min(axis=1))
+            return ov.min(axis=0)
+
+        # the moved faces' axes first, the fixed faces' on the pairs they leave
+        depth = overlap(fa, fb)
+        live = np.flatnonzero(depth > touch)
+        depth[live] = np.minimum(depth[live], overlap(fb[live], fa[live]))
         if ((depth > touch) & (depth < clear)).any():
-            return None
+            return "two faces overlap by a sliver"
         hit = depth >= clear
         fa, fb = fa[hit], fb[hit]
-    i_new, j_new = np.minimum(fa, fb), np.maximum(fa, fb)
-    a_new = np.where(moving[i_new], towards, -towards).astype(np.int8)
-    keys = np.concatenate([kept_p[:, 0] * n_f + kept_p[:, 1], i_new * n_f + j_new])
-    vals = np.concatenate([kept_a, a_new])
-    order = np.argsort(keys, kind="stable")
-    keys, vals = keys[order], vals[order]
+    new_keys = np.minimum(fa, fb) * n_f + np.maximum(fa, fb)
+    new_above = np.where(moving.take(np.minimum(fa, fb)), towards, -towards).astype(np.int8)
 
-    def order_of(x: np.ndarray, y: np.ndarray) -> np.ndarray:
-        """+1 where x is above y, -1 below, 0 where they do not overlap."""
-        q = np.minimum(x, y) * n_f + np.maximum(x, y)
-        if len(keys) == 0:
-            return np.zeros(len(q), dtype=np.int8)
-        k = np.minimum(np.searchsorted(keys, q), len(keys) - 1)
-        found = keys[k] == q
-        return np.where(found, vals[k] * np.where(x < y, 1, -1), 0).astype(np.int8)
+    # -- kept pairs: the fixed part's as they were, M's turned over
+    old_p = state.pairs
+    if len(old_p):
+        mi = moving.take(old_p[:, 0])
+        keep = mi == moving.take(old_p[:, 1])
+        old_a = state.above[keep]
+        keys = np.concatenate([(old_p[:, 0] * n_f + old_p[:, 1])[keep], new_keys])
+        vals = np.concatenate([np.where(mi[keep], -old_a, old_a).astype(np.int8), new_above])
+        order = np.argsort(keys, kind="stable")
+        keys, vals = keys.take(order), vals.take(order)
+    else:
+        order = np.argsort(new_keys, kind="stable")
+        keys, vals = new_keys.take(order), new_above.take(order)
 
-    # -- hinge crease angles: V iff the moving face lies on the fixed face's front side
-    was_folded = np.abs(state.alpha[hinges]) >= 180.0 - 1e-9
-    h_a, h_b = ef[hinges, 0], ef[hinges, 1]
-    h_mov = np.where(moving[h_a], h_a, h_b)
-    h_fix = np.where(moving[h_a], h_b, h_a)
-    mov_above = order_of(h_mov, h_fix)
-    if (mov_above[~was_folded] == 0).any():
-        return None  # a hinge's faces must overlap once folded: let the rebuild say why
+    # -- hinge crease angles (step 5): the moving face lies above the fixed one iff M
+    # swings towards +z, so V iff that is the fixed face's front side
+    ef = cp.edges_faces
+    was_folded = np.abs(state.alpha.take(hinges)) >= 180.0 - 1e-9
+    h_a = ef[hinges, 0]
+    h_fix = np.where(moving.take(h_a), ef[hinges, 1], h_a)
     orient = moved.faces_orientation
     alpha = state.alpha.copy()
     alpha[hinges] = np.where(
-        was_folded, 0.0, np.where(mov_above.astype(np.int64) * orient[h_fix] > 0, 180.0, -180.0)
+        was_folded, 0.0, np.where(towards * orient.take(h_fix) > 0, 180.0, -180.0)
     )
 
     if verify:
         bad = _hinge_violations(
-            cp, geo, vf, n, s, side, moving, moving_side, hinges, order_of, touch, clear
+            cp, geo, vf, n, s, side, moving, moving_side, hinges, keys, vals, touch, clear
         )
-        if bad is None:
-            return None
+        if isinstance(bad, str):
+            return bad
         if bad:
             kind, faces, edges = bad
             return LineFoldOutcome(
@@ -732,12 +718,26 @@ def _incremental_fold(
                 ),
             )
     pairs = np.empty((len(keys), 2), dtype=np.int64)
-    pairs[:, 0], pairs[:, 1] = keys // n_f, keys % n_f
-    rho = np.maximum(state.rho, np.abs(alpha) / 180.0)
+    np.divmod(keys, n_f, out=(pairs[:, 0], pairs[:, 1]))
+    rho = np.maximum(state.rho, np.abs(alpha) * (1.0 / 180.0))
     new_state = moved.evolve(alpha=alpha, rho=rho, pairs=pairs, above=vals)
     if verify:
         _mark_layers_checked(new_state)
     return LineFoldOutcome(True, Reason.OK, state=new_state, moving=moving, hinges=hinges)
+
+
+def _order_lookup(
+    keys: np.ndarray, vals: np.ndarray, n_f: int, x: np.ndarray, y: np.ndarray
+) -> np.ndarray:
+    """+1 where face x lies above face y, -1 below, 0 where they do not overlap (``keys``:
+    the sorted pair keys ``i * n_f + j``, ``vals`` their orders)."""
+    lo, hi = np.minimum(x, y), np.maximum(x, y)
+    q = lo * n_f + hi
+    if len(keys) == 0:
+        return np.zeros(len(q), dtype=np.int8)
+    k = np.minimum(np.searchsorted(keys, q), len(keys) - 1)
+    found = keys.take(k) == q
+    return np.where(found, vals.take(k) * np.where(x == lo, 1, -1), 0).astype(np.int8)
 
 
 def _hinge_violations(
@@ -750,15 +750,17 @@ def _hinge_violations(
     moving: np.ndarray,
     moving_side: int,
     hinges: np.ndarray,
-    order_of: Callable[[np.ndarray, np.ndarray], np.ndarray],
+    keys: np.ndarray,
+    vals: np.ndarray,
     touch: float,
     clear: float,
-) -> tuple[str, tuple[int, ...], tuple[int, ...]] | tuple[()] | None:
+) -> tuple[str, tuple[int, ...], tuple[int, ...]] | tuple[()] | str:
     """The layer constraints of the hinge creases in the folded state, checked against
-    the new order: ``()`` when all hold, else the first violated family (in
-    :data:`~fold_env.sim.constraints.KINDS` order, as the full check reports it) and the
-    faces and edges of every violated constraint; None when the geometry is not clear-cut (or a constraint names two
-    faces that do not overlap): then the full rebuild decides.
+    the new order (``keys``/``vals``): ``()`` when all hold, else the first violated
+    family (in :data:`~fold_env.sim.constraints.KINDS` order, as the full check reports
+    it) and the faces and edges of every violated constraint; a string when the geometry
+    is not clear-cut or a constraint names two faces that do not overlap (the full
+    rebuild then decides).
 
     Built as :func:`~fold_env.sim.constraints.build_layer_problem` builds them, restricted
     to L: two creases on L that overlap along it give taco-taco (both folded, faces on the
@@ -766,90 +768,80 @@ def _hinge_violations(
     tortilla-tortilla (both flat: faces paired by side); a fixed face that L crosses
     spans every crease on L it overlaps (taco-tortilla, or tortilla-tortilla with C = D).
     """
-    from .constraints import KINDS
-
     ef = cp.edges_faces
-    ev = cp.edges_vertices
-    on_line = _edges_on_line(cp, s) & geo.interior
-    el = np.flatnonzero(on_line)
-    is_hinge = np.zeros(cp.n_edges, dtype=bool)
-    is_hinge[hinges] = True
-    new_side = np.where(moving, -moving_side, side).astype(np.int64)
-    fa, fb = ef[el, 0], ef[el, 1]
-    sa, sb = new_side[fa], new_side[fb]
-    if (sa == 0).any() or (sb == 0).any():
-        return None
-    taco = sa == sb
-    tdir = np.array([-n[1], n[0]])
-    t = vf @ tdir
-    t0 = np.minimum(t[ev[el, 0]], t[ev[el, 1]])
-    t1 = np.maximum(t[ev[el, 0]], t[ev[el, 1]])
-    hin = is_hinge[el]
-    rows: list[tuple[int, np.ndarray, np.ndarray]] = []  # (kind, faces (m, 4), edges (m, 2))
-
-    # -- crease x crease on L, one of them a hinge
-    x, y = np.triu_indices(len(el), 1)
-    sel = hin[x] | hin[y]
-    x, y = x[sel], y[sel]
-    ov = np.minimum(t1[x], t1[y]) - np.maximum(t0[x], t0[y])
+    el = np.flatnonzero(geo.interior & (s.take(geo.ev0) == 0) & (s.take(geo.ev1) == 0))
+    t = vf[:, 0] * -float(n[1]) + vf[:, 1] * float(n[0])  # position along L
+    tu, tv = t.take(geo.ev0.take(el)), t.take(geo.ev1.take(el))
+    t0, t1 = np.minimum(tu, tv), np.maximum(tu, tv)
+    hp = np.searchsorted(el, hinges)  # hinges lie on L: their rows in el
+    is_h = np.zeros(len(el), dtype=bool)
+    is_h[hp] = True
+    # hinge x crease on L: each pair once (a hinge with a later edge, or with a non-hinge)
+    ov = np.minimum.outer(t1.take(hp), t1) - np.maximum.outer(t0.take(hp), t0)
+    ov[(el[None] <= hinges[:, None]) & is_h[None]] = -np.inf
     if ((ov > touch) & (ov < clear)).any():
-        return None
-    x, y = x[ov >= clear], y[ov >= clear]
-    edges_xy = np.stack([el[x], el[y]], axis=1)
-    m = taco[x] & taco[y] & (sa[x] == sa[y])
-    rows.append((TACO_TACO, np.stack([fa[x], fb[x], fa[y], fb[y]], axis=1)[m], edges_xy[m]))
-    for tk, fl, e2 in ((x, y, edges_xy), (y, x, edges_xy[:, ::-1])):
-        m = taco[tk] & ~taco[fl]
-        c = np.where(sa[fl] == sa[tk], fa[fl], fb[fl])
-        f4 = np.stack([fa[tk], fb[tk], c, c], axis=1)[m]
-        rows.append((TACO_TORTILLA, f4, e2[m]))
-    m = ~taco[x] & ~taco[y]
-    same = sa[y] == sa[x]
-    c = np.where(same, fa[y], fb[y])
-    dd = np.where(same, fb[y], fa[y])
-    rows.append((TORTILLA_TORTILLA, np.stack([fa[x], fb[x], c, dd], axis=1)[m], edges_xy[m]))
-
-    # -- hinge x fixed face that L crosses (it spans the hinge where their spans overlap)
+        return "two creases on the fold line overlap by a sliver"
+    xh, y = np.nonzero(ov >= clear)
     crossed = np.flatnonzero(side == 0)
-    hx = np.flatnonzero(hin)
-    if len(crossed) and len(hx):
+    if len(xh) == 0 and len(crossed) == 0:
+        return ()  # no crease or face for a hinge to run into
+    x = hp.take(xh)
+    new_side = np.where(moving, -moving_side, side)
+    fa, fb = ef[el, 0], ef[el, 1]
+    sa, sb = new_side.take(fa), new_side.take(fb)
+    if (sa == 0).any() or (sb == 0).any():
+        return "a face with a side on the fold line is crossed by it"
+    taco = sa == sb
+    rows: list[tuple[int, np.ndarray, np.ndarray]] = []  # (kind, faces (m, 4), edges (m, 2))
+    if len(x):
+        edges_xy = np.stack([el[x], el[y]], axis=1)
+        m = taco[x] & taco[y] & (sa[x] == sa[y])
+        rows.append((TACO_TACO, np.stack([fa[x], fb[x], fa[y], fb[y]], axis=1)[m], edges_xy[m]))
+        for tk, fl, e2 in ((x, y, edges_xy), (y, x, edges_xy[:, ::-1])):
+            m = taco[tk] & ~taco[fl]
+            c = np.where(sa[fl] == sa[tk], fa[fl], fb[fl])
+            rows.append((TACO_TORTILLA, np.stack([fa[tk], fb[tk], c, c], axis=1)[m], e2[m]))
+        m = ~taco[x] & ~taco[y]
+        same = sa[y] == sa[x]
+        c, dd = np.where(same, fa[y], fb[y]), np.where(same, fb[y], fa[y])
+        rows.append((TORTILLA_TORTILLA, np.stack([fa[x], fb[x], c, dd], axis=1)[m], edges_xy[m]))
+    if len(crossed):
+        # hinge x fixed face that L crosses: the face's span on L, from its sides' crossings
         a0, a1 = geo.e0[crossed], geo.e1[crossed]  # (C, K)
         s0, s1 = s[a0], s[a1]
         ta, tb = t[a0], t[a1]
         with np.errstate(divide="ignore", invalid="ignore"):
-            tc = ta + (tb - ta) * s0 / (s0 - s1)
-        at = np.where((s0 < 0) != (s1 < 0), tc, np.nan)
-        at = np.where(s0 == 0, ta, at)
-        at = np.where(s1 == 0, tb, at)
+            at = np.where((s0 < 0) != (s1 < 0), ta + (tb - ta) * s0 / (s0 - s1), np.nan)
+        at = np.where(s0 == 0, ta, np.where(s1 == 0, tb, at))
         c_lo, c_hi = np.nanmin(at, axis=1), np.nanmax(at, axis=1)
-        ov = np.minimum(t1[hx][:, None], c_hi[None]) - np.maximum(t0[hx][:, None], c_lo[None])
-        if ((ov > touch) & (ov < clear)).any():
-            return None
-        hi_, ci_ = np.nonzero(ov >= clear)
-        h, cf = hx[hi_], crossed[ci_]
+        ovc = np.minimum.outer(t1[hp], c_hi) - np.maximum.outer(t0[hp], c_lo)
+        if ((ovc > touch) & (ovc < clear)).any():
+            return "a hinge and a crossed face overlap by a sliver"
+        hi_, ci_ = np.nonzero(ovc >= clear)
+        h, cf = hp[hi_], crossed[ci_]
         e2 = np.stack([el[h], np.full(len(h), -1)], axis=1)
         f4 = np.stack([fa[h], fb[h], cf, cf], axis=1)
         rows.append((TACO_TORTILLA, f4[taco[h]], e2[taco[h]]))
         rows.append((TORTILLA_TORTILLA, f4[~taco[h]], e2[~taco[h]]))
 
     tab = constraint_tables()
+    n_f = cp.n_faces
     first_kind = len(KINDS)
     bad_faces: set[int] = set()
     bad_edges: set[int] = set()
     for kind, f4, e2 in rows:
         if len(f4) == 0:
             continue
-        lits = LITERALS[kind]
         code = np.full(len(f4), tab.base[kind], dtype=np.int64)
-        for k, (px, py) in enumerate(lits):
-            o = order_of(f4[:, px], f4[:, py])
+        for k, (px, py) in enumerate(LITERALS[kind]):
+            o = _order_lookup(keys, vals, n_f, f4[:, px], f4[:, py])
             if (o == 0).any():
-                return None
+                return "a hinge constraint names faces that do not overlap"
             code += np.where(o > 0, 1, 2) * int(tab.pow3[k])
         bad = tab.conflict[code]
         if bad.any():
-            n_lit_faces = 3 if kind == TACO_TORTILLA else 4
-            bad_faces.update(int(f) for f in f4[bad][:, :n_lit_faces].ravel())
+            n_named = 3 if kind == TACO_TORTILLA else 4
+            bad_faces.update(int(f) for f in f4[bad][:, :n_named].ravel())
             bad_edges.update(int(e) for e in e2[bad].ravel() if e >= 0)
             first_kind = min(first_kind, kind)
     if first_kind == len(KINDS):

@@ -51,16 +51,22 @@ def view_matrix(psi: int, flipped: bool) -> np.ndarray:
 _FIRST_FACES: weakref.WeakKeyDictionary[CreasePattern, tuple[np.ndarray, np.ndarray]] = (
     weakref.WeakKeyDictionary()
 )
+#: Per CP with vertices on no face: their mask (they are placed at the origin).
+_UNPLACED: weakref.WeakKeyDictionary[CreasePattern, np.ndarray] = weakref.WeakKeyDictionary()
 
 
 def _first_faces(cp: CreasePattern) -> tuple[np.ndarray, np.ndarray]:
+    """Per vertex its first face (0 for a vertex on no face, see ``_UNPLACED``) and the
+    paper coordinates as ``(2, V)`` rows."""
     got = _FIRST_FACES.get(cp)
     if got is None:
         first = np.full(cp.n_vertices, -1, dtype=np.int64)
         for f in range(cp.n_faces - 1, -1, -1):  # the lowest face wins
             first[np.asarray(cp.faces_vertices[f], dtype=np.int64)] = f
-        placed = first >= 0
-        coords = np.where(placed[:, None], cp.vertices_coords, 0.0)
+        if (first < 0).any():
+            _UNPLACED[cp] = first < 0
+        first = np.maximum(first, 0)
+        coords = np.ascontiguousarray(cp.vertices_coords.T, dtype=float)
         for arr in (first, coords):
             arr.setflags(write=False)
         got = _FIRST_FACES[cp] = (first, coords)
@@ -75,13 +81,16 @@ def _place_vertices(cp: CreasePattern, mats: np.ndarray, trans: np.ndarray) -> n
     a fold reuse the vertices of the faces it does not move.
     """
     first, xy = _first_faces(cp)
-    f = np.maximum(first, 0)
-    m, t = mats[f], trans[f]
-    x, y = xy[:, 0], xy[:, 1]
-    out = np.empty((len(first), 2))
-    out[:, 0] = m[:, 0, 0] * x + m[:, 0, 1] * y + t[:, 0]
-    out[:, 1] = m[:, 1, 0] * x + m[:, 1, 1] * y + t[:, 1]
-    out[first < 0] = 0.0
+    n_f = len(mats)
+    m = mats.reshape(n_f, 4).T.take(first, axis=1)  # (4, V): a00, a01, a10, a11
+    t = trans.T.take(first, axis=1)  # (2, V)
+    x, y = xy[0], xy[1]
+    out = np.empty((len(x), 2))
+    out[:, 0] = m[0] * x + m[1] * y + t[0]
+    out[:, 1] = m[2] * x + m[3] * y + t[1]
+    unplaced = _UNPLACED.get(cp)
+    if unplaced is not None:
+        out[unplaced] = 0.0
     return out
 
 
@@ -189,7 +198,9 @@ class FoldState:
     @cached_property
     def faces_orientation(self) -> np.ndarray:
         """+1 where a face shows its front towards model +z, −1 where flipped."""
-        return _ro(np.sign(np.linalg.det(self.faces_matrix)).astype(np.int8))
+        m = self.faces_matrix
+        det = m[:, 0, 0] * m[:, 1, 1] - m[:, 0, 1] * m[:, 1, 0]
+        return _ro(np.sign(det).astype(np.int8))
 
     @cached_property
     def vertices_folded(self) -> np.ndarray:

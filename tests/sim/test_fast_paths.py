@@ -12,6 +12,7 @@ from scipy.sparse.csgraph import connected_components
 from fold_env.cp import canonicalize, load
 from fold_env.cp.planarize import candidate_pairs
 from fold_env.sim import constraints as cons
+from fold_env.sim.level0 import Level0Sim
 from fold_env.sim.state import FoldState
 
 
@@ -109,3 +110,116 @@ def test_shared_vertices_folded_equal_fresh() -> None:
         if n_checked > 40:
             break
     assert n_checked > 10
+
+
+def test_incremental_simple_folds_match_the_full_rebuild(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Token folds from states reached by earlier folds: the incremental layer maintenance
+    gives the very verdict, reason and next state (pairs and orders included) that
+    rebuilding the whole layer problem gives, and it is the path actually taken."""
+    import random
+    from pathlib import Path
+
+    from fold_env.sim import linefold
+    from fold_env.sim.level0 import Level0Sim
+
+    taken: list[str] = []
+    inner = linefold._incremental_fold
+
+    def spy(*args, **kwargs):
+        out = inner(*args, **kwargs)
+        taken.append(out if isinstance(out, str) else "incremental")
+        return out
+
+    monkeypatch.setattr(linefold, "_incremental_fold", spy)
+    root = Path(__file__).resolve().parents[1]
+    models = [canonicalize(load(root / "reference_models" / f"{m}.fold"))[0] for m in ("dog", "kabuto")]  # fmt: skip
+    inc, full = Level0Sim(), Level0Sim(incremental=False)
+    rng = random.Random(7)
+    n_valid = 0
+    for cp in models:
+        creases = np.flatnonzero(~cp.edges_is_boundary).tolist()
+        actions = [
+            f"{op} e{e} {side} {scope} 180"
+            for op in ("valley", "mountain")
+            for e in creases
+            for side in ("left", "right")
+            for scope in ("all", "flap")
+        ]
+        frontier = [FoldState.initial(cp)]
+        for _ in range(3):
+            reached = []
+            for state in frontier:
+                for action in rng.sample(actions, min(len(actions), 30)):
+                    r, ref = inc.step(cp, state, action), full.step(cp, state, action)
+                    assert (r.valid, r.reason) == (ref.valid, ref.reason), action
+                    assert r.info["attribution"] == ref.info["attribution"], action
+                    if r.valid:
+                        assert r.next_state == ref.next_state, action
+                        assert np.array_equal(r.next_state.pairs, ref.next_state.pairs)
+                        assert np.array_equal(r.next_state.above, ref.next_state.above)
+                        assert np.array_equal(r.next_state.alpha, ref.next_state.alpha)
+                        reached.append(r.next_state)
+                        n_valid += 1
+            frontier = rng.sample(reached, min(len(reached), 4))
+    assert n_valid > 100
+    # every valid step from a checked state went the incremental way
+    assert taken.count("incremental") >= n_valid, set(taken)
+
+
+@pytest.mark.parametrize("op", ["valley", "mountain"])
+@pytest.mark.parametrize("layer", ["top", "bottom"])
+@pytest.mark.parametrize("c", [0.5, 0.6, 0.7])
+def test_incremental_flap_fold_across_fixed_layers(
+    op: str, layer: str, c: float, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The bottom strip of the square folded up (a 2-layer band between y = 0.4 and 0.8),
+    then one layer folded along y = c: line mode splits only the flap, so the fold line
+    crosses the other, fixed layer and the hinge constraints against a crossed face are
+    built. The result is the full rebuild's. The split state is marked checked only after
+    ``verify_state`` accepts it (the premise of the incremental path)."""
+    from fold_env.sim import linefold
+    from fold_env.sim.linefold import flap_region, fold_along_line, side_of_faces
+    from fold_env.sim.program import unit_square
+    from fold_env.sim.split import split_along_line
+    from fold_env.sim.state import _layers_checked, _mark_layers_checked
+    from fold_env.sim.verify import verify_state
+
+    strip = Level0Sim().fold_line(FoldState.initial(unit_square()), [[0.0, -1.0], -0.4])
+    assert strip.valid
+    state = strip.next_state
+    n, d = np.array([0.0, 1.0]), c  # the paper above y = c moves
+    towards = 1 if op == "valley" else -1
+    at = np.array([0.5, (c + 0.8) / 2])  # both layers lie there
+    vf = state.vertices_folded
+    faces = [
+        f
+        for f, cyc in enumerate(state.cp.faces_vertices)
+        if (vf[list(cyc)].min(axis=0) < at).all() and (vf[list(cyc)].max(axis=0) > at).all()
+    ]
+    assert len(faces) == 2
+    top = faces[0] if state.order_of(faces[0], faces[1]) > 0 else faces[1]
+    seed = top if layer == "top" else next(f for f in faces if f != top)
+    flap = flap_region(state, n, d, seed, moving_side=1, towards=towards)
+    split, _, parent = split_along_line(state, n, d, faces=flap)
+    assert not _layers_checked(split) and verify_state(split).valid
+    _mark_layers_checked(split)
+    sides = side_of_faces(split, n, d)
+    kw = dict(moving_side=1, towards=towards, scope="flap", flap_mask=flap[parent])
+    taken: list[object] = []
+    inner = linefold._incremental_fold
+    monkeypatch.setattr(
+        linefold, "_incremental_fold", lambda *a, **k: taken.append(inner(*a, **k)) or taken[-1]
+    )
+    got = fold_along_line(split, n, d, **kw)
+    ref = fold_along_line(split, n, d, incremental=False, **kw)
+    assert (got.valid, got.reason) == (ref.valid, ref.reason)
+    assert got.attribution == ref.attribution
+    assert got.valid
+    assert got.state == ref.state and np.array_equal(got.state.pairs, ref.state.pairs)
+    assert verify_state(got.state).valid and _layers_checked(got.state)
+    crossed_fixed = (sides[0] == 0) & ~flap[parent]
+    if (layer, op) in (("top", "valley"), ("bottom", "mountain")):
+        # nothing is in the way: the other layer stays, crossed by the fold line, and the
+        # incremental path (not the rebuild) produced the state
+        assert crossed_fixed.any()
+        assert len(taken) == 1 and not isinstance(taken[0], str), taken
