@@ -76,17 +76,33 @@ def time_step(
     return median_ms(lambda: sim.step(cp, state, action), repeat)
 
 
+def time_both(cp: CreasePattern, state: FoldState, action: str, repeat: int) -> tuple[float, float]:
+    """Median ms of the step with incremental layer maintenance and with the full rebuild
+    (``Level0Sim(incremental=False)``, the path every step took before), interleaved run
+    by run so that both see the same machine load."""
+    inc, full = Level0Sim(), Level0Sim(incremental=False)
+    a, b = inc.step(cp, state, action), full.step(cp, state, action)
+    assert a.valid and b.valid and a.next_state == b.next_state, action
+    t_inc, t_full = [], []
+    for _ in range(repeat):
+        for sim, out in ((inc, t_inc), (full, t_full)):
+            t = time.perf_counter()
+            sim.step(cp, state, action)
+            out.append(1e3 * (time.perf_counter() - t))
+    return statistics.median(t_inc), statistics.median(t_full)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--repeat", type=int, default=15)
+    ap.add_argument("--repeat", type=int, default=51)
     ap.add_argument("--write", action="store_true", help="update docs/benchmarks.md")
     args = ap.parse_args(argv)
     sim = Level0Sim()
     lines = [
         "### Step time per op (median ms, one core)",
         "",
-        "| state | faces | op | step ms |",
-        "|---|---|---|---|",
+        "| state | faces | op | step ms | full rebuild ms |",
+        "|---|---|---|---|---|",
     ]
 
     dog = canonicalize(load(ROOT / "tests" / "reference_models" / "dog.fold"))[0]
@@ -101,20 +117,27 @@ def main(argv: list[str] | None = None) -> int:
         ("dog CP, flat", s0, "turn_over - - - -"),
         ("dog CP, flat", s0, "rotate - - - 90"),
     ]:
-        ms = time_step(sim, dog, state, action, args.repeat)
-        lines.append(f"| {label} | {dog.n_faces} | `{action.split()[0]}` | {ms:.3f} |")
+        op = action.split()[0]
+        if op in ("turn_over", "rotate"):
+            ms = time_step(sim, dog, state, action, args.repeat)
+            lines.append(f"| {label} | {dog.n_faces} | `{op}` | {ms:.3f} | - |")
+            continue
+        ms, ref = time_both(dog, state, action, args.repeat)
+        lines.append(f"| {label} | {dog.n_faces} | `{op}` | {ms:.3f} | {ref:.3f} |")
 
     crane = canonicalize(load(ROOT / "fold_env" / "data" / "crane.fold"))[0]
     ec = edge_on(crane, (0, 1), (1, 0))
-    ms = time_step(sim, crane, FoldState.initial(crane), f"valley e{ec} left all 180", args.repeat)
+    ms, ref = time_both(crane, FoldState.initial(crane), f"valley e{ec} left all 180", args.repeat)
     lines.append(
-        f"| crane CP, flat, fold along the diagonal | {crane.n_faces} | `valley` | {ms:.3f} |"
+        f"| crane CP, flat, fold along the diagonal | {crane.n_faces} | `valley` | {ms:.3f} "
+        f"| {ref:.3f} |"
     )
     g10 = grid_with_diagonals(10)
     eg = edge_on(g10, (0.5, 0), (0.5, 1))
-    ms = time_step(sim, g10, FoldState.initial(g10), f"valley e{eg} left all 180", args.repeat)
+    ms, ref = time_both(g10, FoldState.initial(g10), f"valley e{eg} left all 180", args.repeat)
     lines.append(
-        f"| 10x10 grid + diagonals, flat, fold in half | {g10.n_faces} | `valley` | {ms:.3f} |"
+        f"| 10x10 grid + diagonals, flat, fold in half | {g10.n_faces} | `valley` | {ms:.3f} "
+        f"| {ref:.3f} |"
     )
 
     # Compound and reverse folds (line mode: the step includes splitting the flap).
@@ -133,7 +156,7 @@ def main(argv: list[str] | None = None) -> int:
     assert sim.collapse_line(pre, creases, hold=(0.3, 0.1)).valid
     ms = median_ms(lambda: sim.collapse_line(pre, creases, hold=(0.3, 0.1)), args.repeat)
     lines.append(
-        f"| precreased square, collapse to the preliminary base | {pre.cp.n_faces} | `collapse` | {ms:.3f} |"
+        f"| precreased square, collapse to the preliminary base | {pre.cp.n_faces} | `collapse` | {ms:.3f} | - |"
     )
     tri = run_line_program([S("valley", ((1, 0), (0, 1)), moving=(1, 1))]).final
     rev = S(
@@ -153,11 +176,14 @@ def main(argv: list[str] | None = None) -> int:
     assert reverse_step().valid
     ms = median_ms(reverse_step, args.repeat)
     lines.append(
-        f"| diagonal triangle, inside reverse of a corner (line mode) | {tri.cp.n_faces} | `inside_reverse` | {ms:.3f} |"
+        f"| diagonal triangle, inside reverse of a corner (line mode) | {tri.cp.n_faces} | `inside_reverse` | {ms:.3f} | - |"
     )
 
     lines += ["", "### Growth with size: second fold in half of an n x n grid (median ms)", ""]
-    lines += ["| n | faces | overlapping pairs after | step ms |", "|---|---|---|---|"]
+    lines += [
+        "| n | faces | overlapping pairs after | step ms | full rebuild ms |",
+        "|---|---|---|---|---|",
+    ]
     for n in (2, 4, 6, 8, 10, 12):
         g = grid_with_diagonals(n)
         first = sim.step(
@@ -171,8 +197,8 @@ def main(argv: list[str] | None = None) -> int:
             action = f"valley e{ex} right all 180"
         else:
             action = f"valley e{ex} left all 180"
-        ms = time_step(sim, g, first.next_state, action, args.repeat)
-        lines.append(f"| {n} | {g.n_faces} | {len(r.next_state.pairs)} | {ms:.2f} |")
+        ms, ref = time_both(g, first.next_state, action, args.repeat)
+        lines.append(f"| {n} | {g.n_faces} | {len(r.next_state.pairs)} | {ms:.3f} | {ref:.2f} |")
     text = "\n".join(lines)
     print(text)
     if args.write:
@@ -181,11 +207,15 @@ def main(argv: list[str] | None = None) -> int:
             text,
             command="python benchmarks/level0.py --write",
             notes="Targets (Level-0 issue): a simple fold on a crane-size flat state <= 0.2 ms "
-            "median; a verified compound fold <= 2 ms. **Neither is met** (see the tables): "
-            "every step rebuilds the overlap arrangement and the layer constraints of the "
-            "whole state, which is most of its time even on 8 faces; reverse folds in line "
-            "mode also re-planarize the split flap. Incremental maintenance (only the moving "
-            "faces' overlaps and constraints) is the planned fix.",
+            "median; a verified compound fold <= 2 ms. Simple folds (valley, mountain, "
+            "precrease, unfold) now maintain the layer order incrementally (only the new "
+            "overlaps between moved and fixed faces, by a separating-axis test, and only the "
+            "hinge creases' constraints; see linefold._incremental_fold); the 'full rebuild' "
+            "column is the same step with the whole layer problem rebuilt "
+            "(Level0Sim(incremental=False)), timed interleaved in the same run. Collapse and "
+            "reverse folds still rebuild and solve the layer problem. The machine is shared "
+            "(2 cores, other jobs running): medians of interleaved runs, noisy by tens of "
+            "percent between runs.",
         )
     return 0
 
