@@ -26,6 +26,7 @@ The result is a :class:`LineFoldOutcome` — a new state or a reason with attrib
 
 from __future__ import annotations
 
+import math
 import weakref
 from collections import deque
 from dataclasses import dataclass, field
@@ -33,9 +34,17 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..cp.pattern import CreasePattern
+from .constraints import (
+    KINDS,
+    LITERALS,
+    TACO_TACO,
+    TACO_TORTILLA,
+    TORTILLA_TORTILLA,
+    constraint_tables,
+)
 from .flat import FlatGeometry
 from .reasons import Attribution, Reason
-from .state import FoldState, _share_vertices_folded
+from .state import FoldState, _layers_checked, _mark_layers_checked, _share_vertices_folded
 
 __all__ = [
     "LineFoldOutcome",
@@ -65,50 +74,30 @@ class LineFoldOutcome:
 
 def line_through(p: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, float]:
     """Unit normal n (pointing left of p -> q) and offset d of the line through p and q."""
-    v = np.asarray(q, float) - np.asarray(p, float)
-    n = np.array([-v[1], v[0]]) / np.hypot(*v)
-    return n, float(n @ p)
-
-
-#: Per CP: the face cycles as CSR (offsets, concatenated vertices); CP-only data.
-_FACES_CSR: weakref.WeakKeyDictionary[CreasePattern, tuple[np.ndarray, np.ndarray]] = (
-    weakref.WeakKeyDictionary()
-)
-
-
-def _faces_csr(cp: CreasePattern) -> tuple[np.ndarray, np.ndarray]:
-    got = _FACES_CSR.get(cp)
-    if got is None:
-        off = np.zeros(cp.n_faces + 1, dtype=np.int64)
-        np.cumsum([len(f) for f in cp.faces_vertices], out=off[1:])
-        flat = (
-            np.concatenate([np.asarray(f) for f in cp.faces_vertices])
-            if cp.n_faces
-            else np.zeros(0, int)
-        )
-        off.setflags(write=False)
-        flat.setflags(write=False)
-        got = _FACES_CSR[cp] = (off, flat)
-    return got
+    (px, py), (qx, qy) = (float(c) for c in p), (float(c) for c in q)
+    norm = math.hypot(qx - px, qy - py)
+    nx, ny = -(qy - py) / norm, (qx - px) / norm
+    return np.array([nx, ny]), nx * px + ny * py
 
 
 def side_of_faces(state: FoldState, n: np.ndarray, d: float) -> tuple[np.ndarray, np.ndarray]:
     """Per face: +1 positive side, −1 negative, 0 crossed; and per-vertex signed distances."""
     cp = state.cp
     tol = ON_LINE_RTOL * cp.scale
-    s = state.vertices_folded @ n - d
-    s = np.where(np.abs(s) <= tol, 0.0, s)
-    off, flat = _faces_csr(cp)
-    vals = s[flat]
-    hi = np.maximum.reduceat(vals, off[:-1]) if cp.n_faces else np.zeros(0)
-    lo = np.minimum.reduceat(vals, off[:-1]) if cp.n_faces else np.zeros(0)
-    side = np.where(lo >= 0, 1, np.where(hi <= 0, -1, 0))
-    return side.astype(np.int8), s
+    vf = state.vertices_folded
+    s = vf[:, 0] * float(n[0]) + vf[:, 1] * float(n[1])
+    s -= d
+    s[np.abs(s) <= tol] = 0.0
+    if cp.n_faces == 0:
+        return np.zeros(0, dtype=np.int8), s
+    vals = s.take(_cp_geometry(cp).fv_t)  # (K, F), padded with repeated corners
+    side = (vals.min(axis=0) >= 0).view(np.int8) - (vals.max(axis=0) <= 0).view(np.int8)
+    return side, s
 
 
 def _edges_on_line(cp: CreasePattern, s: np.ndarray) -> np.ndarray:
-    ev = cp.edges_vertices
-    return (s[ev[:, 0]] == 0) & (s[ev[:, 1]] == 0)
+    geo = _cp_geometry(cp)
+    return (s.take(geo.ev0) == 0) & (s.take(geo.ev1) == 0)
 
 
 def geometry_of(state: FoldState) -> FlatGeometry:
@@ -124,8 +113,9 @@ def geometry_of(state: FoldState) -> FlatGeometry:
 
 
 def _reflect(n: np.ndarray, d: float) -> tuple[np.ndarray, np.ndarray]:
-    r = np.eye(2) - 2.0 * np.outer(n, n)
-    return r, 2.0 * d * n
+    nx, ny = float(n[0]), float(n[1])
+    r = np.array([[1.0 - 2.0 * nx * nx, -2.0 * nx * ny], [-2.0 * nx * ny, 1.0 - 2.0 * ny * ny]])
+    return r, np.array([2.0 * d * nx, 2.0 * d * ny])
 
 
 def reflect_moving(state: FoldState, moving: np.ndarray, n: np.ndarray, d: float) -> FoldState:
@@ -154,6 +144,8 @@ def fold_along_line(
     seed_face: int | None = None,
     flap_mask: np.ndarray | None = None,
     verify: bool = True,
+    incremental: bool = True,
+    sides: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> LineFoldOutcome:
     """Fold the faces on ``moving_side`` (+1 / −1 of n·x = d) by 180° about the line.
 
@@ -161,11 +153,19 @@ def fold_along_line(
     ``scope``: ``"all"`` or ``"flap"``: then ``flap_mask`` gives the flap's faces (from
     :func:`flap_region`, computed before any line-mode split), or ``seed_face`` picks it.
     The line is in the model frame; the CP must already have creases along it.
+
+    ``incremental`` (default) maintains the layer order from the state's own (see
+    :func:`_incremental_layers`) when the state is known to be checked and the geometry is
+    clear-cut, and otherwise rebuilds the whole layer problem; ``False`` always rebuilds
+    (the reference the property tests compare with). ``sides``: :func:`side_of_faces` of
+    this line on ``state``, if the caller has it already.
     """
     from .layers import build_layer_problem, check_orders
 
     cp = state.cp
     n = np.asarray(n, dtype=float)
+    if sides is None:
+        sides = side_of_faces(state, n, d)
     selected = select_moving(
         state,
         n,
@@ -175,6 +175,7 @@ def fold_along_line(
         seed_face=seed_face,
         flap_mask=flap_mask,
         towards=towards,
+        sides=sides,
     )
     if isinstance(selected, LineFoldOutcome):
         return selected
@@ -182,6 +183,12 @@ def fold_along_line(
     ef = cp.edges_faces
 
     moved = reflect_moving(state, moving, n, d)
+    if incremental:
+        fast = _incremental_fold(
+            state, moved, n, sides, moving, hinges, moving_side, towards, verify
+        )
+        if isinstance(fast, LineFoldOutcome):
+            return fast
 
     # Provisional crease labels: hinges become U (folded, sense decided by the stack) or F.
     was_folded = np.abs(state.alpha[hinges]) >= 180.0 - 1e-9
@@ -255,6 +262,8 @@ def fold_along_line(
     rho = np.maximum(state.rho, np.abs(alpha) / 180.0)
     new_state = moved.evolve(alpha=alpha, rho=rho, pairs=pairs, above=above)
     _share_vertices_folded(new_state, moved, None)  # same transforms
+    if verify:
+        _mark_layers_checked(new_state)  # pairs from the geometry, order checked
     return LineFoldOutcome(True, Reason.OK, state=new_state, moving=moving, hinges=hinges)
 
 
@@ -300,6 +309,7 @@ def select_moving(
     flap_mask: np.ndarray | None = None,
     towards: int = 1,
     in_the_way: bool = True,
+    sides: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> LineFoldOutcome | tuple[np.ndarray, np.ndarray]:
     """Steps 1-3 of a fold along L: the moving set M and its hinge edges, or why not.
 
@@ -308,10 +318,11 @@ def select_moving(
     paper in the way of a swing ``towards`` if ``in_the_way``). Fails (a
     :class:`LineFoldOutcome`) when L crosses a face that has to move, nothing moves,
     moving paper is joined to fixed paper off L, or nothing holds the moving part.
+    ``sides``: :func:`side_of_faces` of this line, if the caller has it.
     """
     cp = state.cp
     n = np.asarray(n, dtype=float)
-    side, s = side_of_faces(state, n, d)
+    side, s = side_of_faces(state, n, d) if sides is None else sides
     on_line = _edges_on_line(cp, s)
     candidates = side == moving_side
     if scope == "all":
@@ -356,11 +367,8 @@ def select_moving(
         )
 
     # No tearing: edges between M and the rest lie on L.
-    ef = cp.edges_faces
-    both = (ef >= 0).all(axis=1)
-    m_left = np.where(ef[:, 0] >= 0, moving[ef[:, 0]], False)
-    m_right = np.where(ef[:, 1] >= 0, moving[ef[:, 1]], False)
-    cut = both & (m_left != m_right)
+    geo = _cp_geometry(cp)
+    cut = geo.both & (moving.take(geo.ef0) != moving.take(geo.ef1))
     torn = np.flatnonzero(cut & ~on_line)
     if len(torn):
         return LineFoldOutcome(
@@ -493,3 +501,349 @@ def _overlaps_flap(
         parts[f] is not None and parts[g].intersection(parts[f]).area > tol
         for f in partners.tolist()
     )
+
+
+# ----------------------------------------------------------------------------- incremental
+#: Lengths (relative to the CP's scale) that the incremental fold treats as clear-cut: an
+#: overlap (of two faces, or of two collinear edges) at most ``_TOUCH`` is a touch, one at
+#: least ``_CLEAR`` is real; anything in between, or a vertex closer than ``_CLEAR`` to the
+#: fold line without being on it, sends the fold to the full rebuild, whose arrangement
+#: decides such near-degenerate cases with its own tolerance.
+_TOUCH = 1e-8
+_CLEAR = 1e-6
+
+
+@dataclass(frozen=True)
+class _CPGeometry:
+    """Per-CP arrays of the incremental fold (the CP is immutable, so they are cached).
+
+    ``fv_t``: ``(K, F)`` vertex cycles padded by repeating the first vertex (harmless for
+    projections); ``e0``, ``e1``: ``(F, K)`` each side's ends, padded by repeating side 0
+    (a duplicated axis changes no separating-axis test); ``nx``, ``ny``: ``(K, F)`` unit
+    normals of those sides in paper coordinates; ``convex``: every face is convex (then two
+    faces overlap iff no side normal separates them); ``interior``: edges that join two
+    faces and are not the outline; ``ev0``, ``ev1``: the edges' ends (contiguous);
+    ``ef0``, ``ef1``: their left and right faces (0 where none); ``both``: edges with two
+    faces.
+    """
+
+    fv_t: np.ndarray
+    e0: np.ndarray
+    e1: np.ndarray
+    nx: np.ndarray
+    ny: np.ndarray
+    convex: bool
+    interior: np.ndarray
+    ev0: np.ndarray
+    ev1: np.ndarray
+    ef0: np.ndarray
+    ef1: np.ndarray
+    both: np.ndarray
+
+
+_CP_GEOMETRY: weakref.WeakKeyDictionary[CreasePattern, _CPGeometry] = weakref.WeakKeyDictionary()
+
+
+def _cp_geometry(cp: CreasePattern) -> _CPGeometry:
+    got = _CP_GEOMETRY.get(cp)
+    if got is not None:
+        return got
+    k = max((len(f) for f in cp.faces_vertices), default=1)
+    ef = cp.edges_faces
+    fv = np.array([[*f, *[f[0]] * (k - len(f))] for f in cp.faces_vertices], dtype=np.int64)
+    e0 = fv.copy()
+    e1 = np.array([[*f[1:], f[0], *[f[1]] * (k - len(f))] for f in cp.faces_vertices])
+    e1 = e1.astype(np.int64).reshape(len(fv), k)
+    xy = cp.vertices_coords
+    vec = xy[e1] - xy[e0]
+    length = np.hypot(vec[..., 0], vec[..., 1])
+    normals = np.stack([-vec[..., 1], vec[..., 0]], axis=-1) / length[..., None]
+    # Convex: every turn of the (CCW) cycle is a left turn or straight.
+    tol = 1e-12 * cp.scale**2
+    convex = True
+    for f in cp.faces_vertices:
+        p = xy[list(f)]
+        a, b = np.roll(p, -1, axis=0) - p, np.roll(p, -2, axis=0) - np.roll(p, -1, axis=0)
+        if (a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0] < -tol).any():
+            convex = False
+            break
+    interior = (ef >= 0).all(axis=1) & ~cp.edges_is_boundary & (cp.edges_assignment != "B")
+    fv_t = np.ascontiguousarray(fv.T)
+    nx, ny = np.ascontiguousarray(normals[..., 0].T), np.ascontiguousarray(normals[..., 1].T)
+    ev0 = np.ascontiguousarray(cp.edges_vertices[:, 0])
+    ev1 = np.ascontiguousarray(cp.edges_vertices[:, 1])
+    ef0, ef1 = np.maximum(ef[:, 0], 0), np.maximum(ef[:, 1], 0)
+    both = (ef >= 0).all(axis=1)
+    arrays = (fv_t, e0, e1, nx, ny, interior, ev0, ev1, ef0, ef1, both)
+    for arr in arrays:
+        arr.setflags(write=False)
+    got = _CP_GEOMETRY[cp] = _CPGeometry(*arrays[:5], convex, *arrays[5:])
+    return got
+
+
+def _incremental_fold(
+    state: FoldState,
+    moved: FoldState,
+    n: np.ndarray,
+    sides: tuple[np.ndarray, np.ndarray],
+    moving: np.ndarray,
+    hinges: np.ndarray,
+    moving_side: int,
+    towards: int,
+    verify: bool,
+) -> LineFoldOutcome | str:
+    """Step 4-6 of a simple fold from the previous layer order (SPEC §4: "maintained
+    incrementally"), or a string saying why the full rebuild has to decide instead.
+
+    Starting from a *checked* state (its pairs are its geometry's, its order valid):
+
+    * pairs inside the fixed part keep their order; pairs inside M keep overlapping and
+      their order reverses (M turns over); pairs between M and the rest all vanish (M
+      leaves the moving side) and the new ones are found by a separating-axis test of the
+      convex folded faces (numpy, every moved face against every fixed face off the
+      moving side, boxes first); M lies above them when it swings towards +z;
+    * the only layer constraints that can fail are those of a *hinge* crease (one whose
+      fold angle changes; all lie on L): every other constraint either involves one part
+      only, where a rigid motion (reflection with the stack turned over) keeps it, or
+      both parts on creases that stay inside their part, and those hold whenever M lies
+      wholly above (or below) the fixed faces it overlaps: two U-turns in disjoint
+      intervals of the stack never interleave (taco-taco), a face of the other part is
+      never between the two faces of a crease (taco-tortilla), the faces of the two sides
+      of a flat crease compare alike with the other part (tortilla-tortilla), and the
+      order of a triple with faces of both parts has no cycle (transitivity). So only
+      the hinges' constraints are built, from the edges on L (1-D intervals along L) and
+      the fixed faces L crosses, and checked against the new order with the families'
+      tables. A hinge's own crease sense follows from the stacking (step 5), so its unit
+      constraint holds by construction.
+
+    The full path (:func:`~fold_env.sim.constraints.build_layer_problem` over the whole
+    state) stays the reference: the property tests compare both on random programs.
+    Every step here is a fixed handful of numpy calls (no Python loop over faces or
+    pairs): at tens of faces their per-call overhead, not the arithmetic, is the cost.
+    """
+    if not _layers_checked(state):
+        return "the state's layers are not known to be checked"
+    cp = state.cp
+    geo = _cp_geometry(cp)
+    if not geo.convex:
+        return "a face of the crease pattern is not convex"
+    side, s = sides
+    touch, clear = _TOUCH * cp.scale, _CLEAR * cp.scale
+    a_s = np.abs(s)
+    if ((a_s < clear) & (a_s > 0)).any():
+        return "a vertex lies a hair off the fold line"
+    n_f = cp.n_faces
+
+    # -- new pairs: moved faces against the fixed faces off the moving side
+    vf = moved.vertices_folded
+    poly = vf.T.take(geo.fv_t, axis=1)  # (2, K, F) corners, face-minor: numpy's inner
+    lo, hi = poly.min(axis=1), poly.max(axis=1)  # loops then run over faces or pairs
+    mov = np.flatnonzero(moving)
+    fix = np.flatnonzero(~moving & (side != moving_side))
+    box = np.minimum(hi.take(mov, axis=1)[:, :, None], hi.take(fix, axis=1)[:, None])
+    box -= np.maximum(lo.take(mov, axis=1)[:, :, None], lo.take(fix, axis=1)[:, None])
+    ci, cj = np.nonzero((box > touch).all(axis=0))
+    fa, fb = mov.take(ci), fix.take(cj)
+    if len(fa):
+        # Separating axes: every side normal of both faces (folded: rotated or mirrored).
+        m = moved.faces_matrix.reshape(n_f, 4).T  # rows a00, a01, a10, a11
+        ax = m[0] * geo.nx + m[1] * geo.ny  # (K, F)
+        ay = m[2] * geo.nx + m[3] * geo.ny
+        px, py = poly[0], poly[1]
+        own = ax[:, None] * px[None] + ay[:, None] * py[None]  # (K axes, K corners, F)
+        own_lo, own_hi = own.min(axis=1), own.max(axis=1)
+
+        def overlap(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+            """Least overlap of the projections of faces x and y on x's axes (per pair).
+            take() keeps the pair axis innermost in memory (``a[:, idx]`` would not)."""
+            other = ax.take(x, axis=1)[:, None] * px.take(y, axis=1)[None]
+            other += ay.take(x, axis=1)[:, None] * py.take(y, axis=1)[None]
+            ov = np.minimum(own_hi.take(x, axis=1), other.max(axis=1))
+            ov -= np.maximum(own_lo.take(x, axis=1), other.min(axis=1))
+            return ov.min(axis=0)
+
+        # the moved faces' axes first, the fixed faces' on the pairs they leave
+        depth = overlap(fa, fb)
+        live = np.flatnonzero(depth > touch)
+        depth[live] = np.minimum(depth[live], overlap(fb[live], fa[live]))
+        if ((depth > touch) & (depth < clear)).any():
+            return "two faces overlap by a sliver"
+        hit = depth >= clear
+        fa, fb = fa[hit], fb[hit]
+    new_keys = np.minimum(fa, fb) * n_f + np.maximum(fa, fb)
+    new_above = np.where(moving.take(np.minimum(fa, fb)), towards, -towards).astype(np.int8)
+
+    # -- kept pairs: the fixed part's as they were, M's turned over
+    old_p = state.pairs
+    if len(old_p):
+        mi = moving.take(old_p[:, 0])
+        keep = mi == moving.take(old_p[:, 1])
+        old_a = state.above[keep]
+        keys = np.concatenate([(old_p[:, 0] * n_f + old_p[:, 1])[keep], new_keys])
+        vals = np.concatenate([np.where(mi[keep], -old_a, old_a).astype(np.int8), new_above])
+        order = np.argsort(keys, kind="stable")
+        keys, vals = keys.take(order), vals.take(order)
+    else:
+        order = np.argsort(new_keys, kind="stable")
+        keys, vals = new_keys.take(order), new_above.take(order)
+
+    # -- hinge crease angles (step 5): the moving face lies above the fixed one iff M
+    # swings towards +z, so V iff that is the fixed face's front side
+    ef = cp.edges_faces
+    was_folded = np.abs(state.alpha.take(hinges)) >= 180.0 - 1e-9
+    h_a = ef[hinges, 0]
+    h_fix = np.where(moving.take(h_a), ef[hinges, 1], h_a)
+    orient = moved.faces_orientation
+    alpha = state.alpha.copy()
+    alpha[hinges] = np.where(
+        was_folded, 0.0, np.where(towards * orient.take(h_fix) > 0, 180.0, -180.0)
+    )
+
+    if verify:
+        bad = _hinge_violations(
+            cp, geo, vf, n, s, side, moving, moving_side, hinges, keys, vals, touch, clear
+        )
+        if isinstance(bad, str):
+            return bad
+        if bad:
+            kind, faces, edges = bad
+            return LineFoldOutcome(
+                False,
+                Reason.NO_LAYER_ORDER,
+                moving=moving,
+                attribution=Attribution(
+                    faces=faces,
+                    edges=edges,
+                    message=f"the folded paper would pass through itself ({kind})",
+                ),
+            )
+    pairs = np.empty((len(keys), 2), dtype=np.int64)
+    np.divmod(keys, n_f, out=(pairs[:, 0], pairs[:, 1]))
+    rho = np.maximum(state.rho, np.abs(alpha) * (1.0 / 180.0))
+    new_state = moved.evolve(alpha=alpha, rho=rho, pairs=pairs, above=vals)
+    if verify:
+        _mark_layers_checked(new_state)
+    return LineFoldOutcome(True, Reason.OK, state=new_state, moving=moving, hinges=hinges)
+
+
+def _order_lookup(
+    keys: np.ndarray, vals: np.ndarray, n_f: int, x: np.ndarray, y: np.ndarray
+) -> np.ndarray:
+    """+1 where face x lies above face y, -1 below, 0 where they do not overlap (``keys``:
+    the sorted pair keys ``i * n_f + j``, ``vals`` their orders)."""
+    lo, hi = np.minimum(x, y), np.maximum(x, y)
+    q = lo * n_f + hi
+    if len(keys) == 0:
+        return np.zeros(len(q), dtype=np.int8)
+    k = np.minimum(np.searchsorted(keys, q), len(keys) - 1)
+    found = keys.take(k) == q
+    return np.where(found, vals.take(k) * np.where(x == lo, 1, -1), 0).astype(np.int8)
+
+
+def _hinge_violations(
+    cp: CreasePattern,
+    geo: _CPGeometry,
+    vf: np.ndarray,
+    n: np.ndarray,
+    s: np.ndarray,
+    side: np.ndarray,
+    moving: np.ndarray,
+    moving_side: int,
+    hinges: np.ndarray,
+    keys: np.ndarray,
+    vals: np.ndarray,
+    touch: float,
+    clear: float,
+) -> tuple[str, tuple[int, ...], tuple[int, ...]] | tuple[()] | str:
+    """The layer constraints of the hinge creases in the folded state, checked against
+    the new order (``keys``/``vals``): ``()`` when all hold, else the first violated
+    family (in :data:`~fold_env.sim.constraints.KINDS` order, as the full check reports
+    it) and the faces and edges of every violated constraint; a string when the geometry
+    is not clear-cut or a constraint names two faces that do not overlap (the full
+    rebuild then decides).
+
+    Built as :func:`~fold_env.sim.constraints.build_layer_problem` builds them, restricted
+    to L: two creases on L that overlap along it give taco-taco (both folded, faces on the
+    same side), taco-tortilla (one folded: the flat one's face on the taco's side) or
+    tortilla-tortilla (both flat: faces paired by side); a fixed face that L crosses
+    spans every crease on L it overlaps (taco-tortilla, or tortilla-tortilla with C = D).
+    """
+    ef = cp.edges_faces
+    el = np.flatnonzero(geo.interior & (s.take(geo.ev0) == 0) & (s.take(geo.ev1) == 0))
+    t = vf[:, 0] * -float(n[1]) + vf[:, 1] * float(n[0])  # position along L
+    tu, tv = t.take(geo.ev0.take(el)), t.take(geo.ev1.take(el))
+    t0, t1 = np.minimum(tu, tv), np.maximum(tu, tv)
+    hp = np.searchsorted(el, hinges)  # hinges lie on L: their rows in el
+    is_h = np.zeros(len(el), dtype=bool)
+    is_h[hp] = True
+    # hinge x crease on L: each pair once (a hinge with a later edge, or with a non-hinge)
+    ov = np.minimum.outer(t1.take(hp), t1) - np.maximum.outer(t0.take(hp), t0)
+    ov[(el[None] <= hinges[:, None]) & is_h[None]] = -np.inf
+    if ((ov > touch) & (ov < clear)).any():
+        return "two creases on the fold line overlap by a sliver"
+    xh, y = np.nonzero(ov >= clear)
+    crossed = np.flatnonzero(side == 0)
+    if len(xh) == 0 and len(crossed) == 0:
+        return ()  # no crease or face for a hinge to run into
+    x = hp.take(xh)
+    new_side = np.where(moving, -moving_side, side)
+    fa, fb = ef[el, 0], ef[el, 1]
+    sa, sb = new_side.take(fa), new_side.take(fb)
+    if (sa == 0).any() or (sb == 0).any():
+        return "a face with a side on the fold line is crossed by it"
+    taco = sa == sb
+    rows: list[tuple[int, np.ndarray, np.ndarray]] = []  # (kind, faces (m, 4), edges (m, 2))
+    if len(x):
+        edges_xy = np.stack([el[x], el[y]], axis=1)
+        m = taco[x] & taco[y] & (sa[x] == sa[y])
+        rows.append((TACO_TACO, np.stack([fa[x], fb[x], fa[y], fb[y]], axis=1)[m], edges_xy[m]))
+        for tk, fl, e2 in ((x, y, edges_xy), (y, x, edges_xy[:, ::-1])):
+            m = taco[tk] & ~taco[fl]
+            c = np.where(sa[fl] == sa[tk], fa[fl], fb[fl])
+            rows.append((TACO_TORTILLA, np.stack([fa[tk], fb[tk], c, c], axis=1)[m], e2[m]))
+        m = ~taco[x] & ~taco[y]
+        same = sa[y] == sa[x]
+        c, dd = np.where(same, fa[y], fb[y]), np.where(same, fb[y], fa[y])
+        rows.append((TORTILLA_TORTILLA, np.stack([fa[x], fb[x], c, dd], axis=1)[m], edges_xy[m]))
+    if len(crossed):
+        # hinge x fixed face that L crosses: the face's span on L, from its sides' crossings
+        a0, a1 = geo.e0[crossed], geo.e1[crossed]  # (C, K)
+        s0, s1 = s[a0], s[a1]
+        ta, tb = t[a0], t[a1]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            at = np.where((s0 < 0) != (s1 < 0), ta + (tb - ta) * s0 / (s0 - s1), np.nan)
+        at = np.where(s0 == 0, ta, np.where(s1 == 0, tb, at))
+        c_lo, c_hi = np.nanmin(at, axis=1), np.nanmax(at, axis=1)
+        ovc = np.minimum.outer(t1[hp], c_hi) - np.maximum.outer(t0[hp], c_lo)
+        if ((ovc > touch) & (ovc < clear)).any():
+            return "a hinge and a crossed face overlap by a sliver"
+        hi_, ci_ = np.nonzero(ovc >= clear)
+        h, cf = hp[hi_], crossed[ci_]
+        e2 = np.stack([el[h], np.full(len(h), -1)], axis=1)
+        f4 = np.stack([fa[h], fb[h], cf, cf], axis=1)
+        rows.append((TACO_TORTILLA, f4[taco[h]], e2[taco[h]]))
+        rows.append((TORTILLA_TORTILLA, f4[~taco[h]], e2[~taco[h]]))
+
+    tab = constraint_tables()
+    n_f = cp.n_faces
+    first_kind = len(KINDS)
+    bad_faces: set[int] = set()
+    bad_edges: set[int] = set()
+    for kind, f4, e2 in rows:
+        if len(f4) == 0:
+            continue
+        code = np.full(len(f4), tab.base[kind], dtype=np.int64)
+        for k, (px, py) in enumerate(LITERALS[kind]):
+            o = _order_lookup(keys, vals, n_f, f4[:, px], f4[:, py])
+            if (o == 0).any():
+                return "a hinge constraint names faces that do not overlap"
+            code += np.where(o > 0, 1, 2) * int(tab.pow3[k])
+        bad = tab.conflict[code]
+        if bad.any():
+            n_named = 3 if kind == TACO_TORTILLA else 4
+            bad_faces.update(int(f) for f in f4[bad][:, :n_named].ravel())
+            bad_edges.update(int(e) for e in e2[bad].ravel() if e >= 0)
+            first_kind = min(first_kind, kind)
+    if first_kind == len(KINDS):
+        return ()
+    return KINDS[first_kind], tuple(sorted(bad_faces)), tuple(sorted(bad_edges))
