@@ -51,12 +51,14 @@ assignment was left, or the refold's own reason for the best candidate).
 from __future__ import annotations
 
 import itertools
+import weakref
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..cp.checks import DEFAULT_KAWASAKI_TOL_DEG, single_vertex_flat_foldable
+from ..cp.pattern import CreasePattern
 from .actions import Op, Side
 from .compound import refold
 from .linefold import LineFoldOutcome
@@ -179,6 +181,80 @@ def _zval(z: str) -> float | None:
 
 
 @dataclass
+class _VertexTables:
+    """Per-CP data of the local test (geometry only, shared by every search on the CP)."""
+
+    inc: list[tuple[int, ...]]  # incident edges, in the CP's (angular) order
+    angles: list[list[float]]  # direction of each incident edge from the vertex
+    flat: dict[tuple[int, tuple[float, ...]], bool]  # (vertex, values) -> folds flat
+    tables: dict[int, list[tuple[float, ...]]]  # vertex -> every value tuple folding flat
+
+
+#: Per CP: its :class:`_VertexTables`. A vertex's local flat-foldability depends only on
+#: its sector angles and the values of its edges, so the memo is valid for every state and
+#: op on the CP (grounding and the data engine run many searches on one CP).
+_TABLES: weakref.WeakKeyDictionary[CreasePattern, _VertexTables] = weakref.WeakKeyDictionary()
+
+
+def _tables(cp: CreasePattern) -> _VertexTables:
+    got = _TABLES.get(cp)
+    if got is None:
+        coords = cp.vertices_coords
+        ev = cp.edges_vertices
+        inc_all: list[tuple[int, ...]] = []
+        angles: list[list[float]] = []
+        for v in range(cp.n_vertices):
+            inc = cp.vertices_edges[v]
+            other = np.where(ev[inc, 0] == v, ev[inc, 1], ev[inc, 0])
+            d = coords[other] - coords[v]
+            inc_all.append(tuple(int(e) for e in inc))
+            angles.append(np.arctan2(d[:, 1], d[:, 0]).tolist())
+        got = _TABLES[cp] = _VertexTables(inc_all, angles, {}, {})
+    return got
+
+
+#: Vertices of higher degree enumerate their local assignments from the product of their
+#: edges' domains (a table over all 3^degree values would be too large to build).
+_TABLE_MAX_DEGREE = 12
+
+_MISS = object()
+
+
+def _flat_table(tab: _VertexTables, v: int) -> list[tuple[float, ...]]:
+    """Every value tuple of ``v``'s edges (−180 / 0 / +180 each) that folds flat at ``v``.
+
+    Built from the subsets of folded edges: an odd subset never folds flat, and a labelling
+    of an even one can only pass the crimp test if |#M − #V| = 2 (each crimp removes one M
+    and one V and two equal labels remain), so only those labellings are tested, with the
+    same :func:`single_vertex_flat_foldable` call (same sectors) as :meth:`_Search._flat_ok`
+    — the table holds exactly the tuples it accepts."""
+    got = tab.tables.get(v)
+    if got is not None:
+        return got
+    ang = tab.angles[v]
+    deg = len(ang)
+    out: list[tuple[float, ...]] = [tuple(0.0 for _ in range(deg))]
+    for k in range(2, deg + 1, 2):
+        for folded in itertools.combinations(range(deg), k):
+            sectors = [(ang[folded[(i + 1) % k]] - ang[folded[i]]) % (2 * np.pi) for i in range(k)]
+            s = [float(x) for x in sectors]
+            if abs(sum(x if i % 2 == 0 else -x for i, x in enumerate(s))) / 2 > _TOL:
+                continue  # Kawasaki fails whatever the labels (the test's first check)
+            for n_m in (k // 2 - 1, k // 2 + 1):
+                for ms in itertools.combinations(range(k), n_m):
+                    labels = ["V"] * k
+                    for i in ms:
+                        labels[i] = "M"
+                    if single_vertex_flat_foldable(sectors, labels, tol=_TOL):
+                        values = [0.0] * deg
+                        for i, lab in zip(folded, labels, strict=True):
+                            values[i] = 180.0 if lab == "V" else -180.0
+                        out.append(tuple(values))
+    tab.tables[v] = out
+    return out
+
+
+@dataclass
 class _Search:
     state: FoldState
     op: Op
@@ -221,17 +297,14 @@ class _Search:
             self.cost.append(c)
         self.alpha = alpha
         self.neg = [min(0, min(c.values())) for c in self.cost]
-        self.interior = ~cp.vertices_is_boundary
-        self.vedges = cp.vertices_edges
-        coords = cp.vertices_coords
-        ev = cp.edges_vertices
-        self.angles: list[list[float]] = []
-        for v in range(cp.n_vertices):
-            inc = self.vedges[v].tolist()
-            other = [int(ev[e, 1] if ev[e, 0] == v else ev[e, 0]) for e in inc]
-            d = coords[other] - coords[v]
-            self.angles.append(np.arctan2(d[:, 1], d[:, 0]).tolist())
-        self._local: dict[tuple[int, tuple[float, ...]], bool] = {}
+        self.interior = (~cp.vertices_is_boundary).tolist()
+        self.ends = cp.edges_vertices.tolist()
+        self.tab = _tables(cp)
+        self.vedges = self.tab.inc
+        self.angles = self.tab.angles
+        self._local = self.tab.flat
+        self._opts: dict[tuple[int, tuple[float | None, ...]], list | None] = {}
+        self._in_frontier: set[int] = set()
 
     # -------------------------------------------------------------- local test
     def _flat_ok(self, v: int, values: tuple[float, ...]) -> bool:
@@ -258,24 +331,46 @@ class _Search:
     def _options(
         self, v: int, assign: dict[int, float]
     ) -> list[tuple[int, int, tuple[float, ...]]] | None:
-        inc = self.vedges[v].tolist()
-        doms = [(assign[e],) if e in assign else self.domain[e] for e in inc]
+        """The local assignments of ``v`` that fold flat, keep the decided edges, in cost
+        order (then fewer changes, more folded, by value); None past the size cap.
+        Memoized by the decided values of ``v``'s edges (costs count undecided edges only,
+        so they depend on nothing else)."""
+        inc = self.vedges[v]
+        pattern = tuple(assign.get(e) for e in inc)
+        key = (v, pattern)
+        hit = self._opts.get(key, _MISS)
+        if hit is not _MISS:
+            return hit  # type: ignore[return-value]
+        doms = [
+            (p,) if p is not None else self.domain[e] for e, p in zip(inc, pattern, strict=True)
+        ]
         size = 1
         for d in doms:
             size *= len(d)
+        out: list[tuple[int, int, tuple[float, ...]]] | None = []
         if size > self.limits.vertex_options:
-            return None
-        out = []
-        for values in itertools.product(*doms):
-            if not self._flat_ok(v, values):
-                continue
-            dc = dn = 0
-            for e, x in zip(inc, values, strict=True):
-                if e not in assign:
-                    dc += self.cost[e][x]
-                    dn += x != self.alpha[e]
-            out.append((dc, dn, values))
-        out.sort(key=lambda t: (t[0], t[1], tuple(-abs(x) for x in t[2]), t[2]))
+            out = None
+        else:
+            assert out is not None
+            if len(inc) <= _TABLE_MAX_DEGREE and size > 16:
+                sets = [frozenset(d) for d in doms]
+                combos = (
+                    t
+                    for t in _flat_table(self.tab, v)
+                    if all(x in s for x, s in zip(t, sets, strict=True))
+                )
+            else:
+                combos = (t for t in itertools.product(*doms) if self._flat_ok(v, t))
+            cost, alpha = self.cost, self.alpha
+            for values in combos:
+                dc = dn = 0
+                for e, x, p in zip(inc, values, pattern, strict=True):
+                    if p is None:
+                        dc += cost[e][x]
+                        dn += x != alpha[e]
+                out.append((dc, dn, values))
+            out.sort(key=lambda t: (t[0], t[1], tuple(-abs(x) for x in t[2]), t[2]))
+        self._opts[key] = out
         return out
 
     # -------------------------------------------------------------- search
@@ -288,6 +383,7 @@ class _Search:
                 continue
             assign = {seed: x}
             self.frontier = [int(v) for v in cp.edges_vertices[seed] if self.interior[v]]
+            self._in_frontier = set(self.frontier)
             self._dfs(assign, 0, self.cost[seed][x], 1, rest)
 
     def _dfs(self, assign: dict[int, float], i: int, dc: int, dn: int, rest: int) -> None:
@@ -307,32 +403,33 @@ class _Search:
         if not opts:
             self.stuck.add(v)
             return
-        inc = self.vedges[v].tolist()
-        ev = self.state.cp.edges_vertices
+        inc = self.vedges[v]
+        ends, interior, alpha, neg = self.ends, self.interior, self.alpha, self.neg
+        frontier, in_frontier = self.frontier, self._in_frontier
+        new = [k for k, e in enumerate(inc) if e not in assign]
         for odc, odn, values in opts:
             self.nodes += 1
             if self.nodes > self.limits.nodes:
                 self.capped = True
                 self.stuck.add(v)
                 return
-            new = [e for e in inc if e not in assign]
             pushed = 0
             drest = 0
-            for e, x in zip(inc, values, strict=True):
-                if e in assign:
-                    continue
+            for k in new:
+                e, x = inc[k], values[k]
                 assign[e] = x
-                drest += self.neg[e]
-                if x != self.alpha[e]:
-                    for w in ev[e].tolist():
-                        if w != v and self.interior[w] and w not in self.frontier:
-                            self.frontier.append(w)
+                drest += neg[e]
+                if x != alpha[e]:
+                    for w in ends[e]:
+                        if w != v and interior[w] and w not in in_frontier:
+                            frontier.append(w)
+                            in_frontier.add(w)
                             pushed += 1
             self._dfs(assign, i + 1, dc + odc, dn + odn, rest - drest)
-            if pushed:
-                del self.frontier[-pushed:]
-            for e in new:
-                del assign[e]
+            for _ in range(pushed):
+                in_frontier.discard(frontier.pop())
+            for k in new:
+                del assign[inc[k]]
             if self.capped:
                 return
 
