@@ -30,8 +30,10 @@ from ..cp.canonical import IndexMap, canonicalize
 from ..cp.pattern import CreasePattern
 from .actions import FoldAction
 from .completion import COMPOUND_OPS, SIGNATURES, changes_between
-from .level0 import Level0Sim
+from .level0 import Level0Sim, StepResult
+from .linefold import line_through, side_of_faces
 from .program import ProgramRun
+from .reasons import Reason
 from .state import FoldState
 
 #: Reverse folds are tried after the simple folds (their token form is the same).
@@ -106,47 +108,159 @@ def ground_program(run: ProgramRun, *, sim: Level0Sim | None = None) -> Grounded
     states = [state]
     for k in range(1, len(targets)):
         target = targets[k]
-        action = _find_action(sim, canon, state, target)
-        if action is None:
+        found = _find_action(sim, canon, state, target)
+        if found is None:
             raise GroundingError(k, "no token action on the final CP reproduces this step")
+        action, result = found
         actions.append(action)
-        state = sim.step(canon, state, action).next_state
+        # The matching trial's result is the step's result (the simulator is deterministic).
+        state = result.next_state
         states.append(state)
     return GroundedProgram(cp=canon, actions=tuple(actions), states=tuple(states))
 
 
+@dataclass(frozen=True)
+class _StepChange:
+    """What a step does to the faces and creases, for ruling out line-op candidates.
+
+    A line op (simple or reverse fold, unfold) reflects every face of its moving set M
+    across the fold line L and copies every other face's isometry unchanged. A reflected
+    face's matrix changes by ``-2 n nᵀ A`` (an entry of size ≥ 1), so a candidate can only
+    reproduce the step if M is exactly ``moved`` (matrix change > 0.5) and every other
+    face is unchanged: ``clean`` says no face changed otherwise."""
+
+    moved: np.ndarray  # (F,) bool
+    clean: bool
+    changed: frozenset[int]  # edges whose crease angle changes
+    cut: frozenset[int]  # edges between a moved face and a non-moved one
+    inside: frozenset[int]  # edges with both faces moved
+    towards: frozenset[int]  # the swing directions a simple fold's new creases allow
+
+    @classmethod
+    def of(cls, cp: CreasePattern, state: FoldState, target: FoldState) -> _StepChange:
+        d_mat = np.abs(target.faces_matrix - state.faces_matrix).max(axis=(1, 2))
+        d_tr = np.abs(target.faces_translation - state.faces_translation).max(axis=1)
+        moved = d_mat > 0.5
+        other = ((d_mat > 1e-6) | (d_tr > 1e-6 * cp.scale)) & ~moved
+        ef = cp.edges_faces
+        both = (ef >= 0).all(axis=1)
+        m0 = np.where(ef[:, 0] >= 0, moved[ef[:, 0]], False)
+        m1 = np.where(ef[:, 1] >= 0, moved[ef[:, 1]], False)
+        cut = np.flatnonzero(both & (m0 != m1))
+        changed = np.flatnonzero(target.alpha != state.alpha)
+        # A simple fold's hinge e that was flat gets V iff towards · orient(fixed face) > 0
+        # (linefold.fold_along_line: the moving face lies on the swing side of the fixed).
+        towards = {1, -1}
+        orient = state.faces_orientation
+        for e in cut.tolist():
+            if state.alpha[e] != 0.0 or target.alpha[e] == 0.0:
+                continue
+            fixed = int(ef[e, 0] if not moved[ef[e, 0]] else ef[e, 1])
+            towards &= {int(np.sign(target.alpha[e]) * orient[fixed])}
+        return cls(
+            moved=moved,
+            clean=not other.any(),
+            changed=frozenset(changed.tolist()),
+            cut=frozenset(cut.tolist()),
+            inside=frozenset(np.flatnonzero(both & m0 & m1).tolist()),
+            towards=frozenset(towards),
+        )
+
+
 def _find_action(
     sim: Level0Sim, cp: CreasePattern, state: FoldState, target: FoldState
-) -> FoldAction | None:
+) -> tuple[FoldAction, StepResult] | None:
+    """The first token action, in the documented order, whose result equals ``target``.
+
+    Candidates that provably cannot match are skipped without running the simulator
+    (:class:`_StepChange`; the order of the rest is unchanged, so the same action is
+    found): a seed face that does not move, a moved face off the seed's side of L, a
+    scope ``all`` whose moving side is not exactly the moved faces, a simple fold whose
+    hinges are not exactly the changed creases or whose swing gives them the wrong sense,
+    an unfold that would fold something, the second scope of an unfold (it always moves
+    the flap), and scope ``flap`` after scope ``all`` failed with the same moving set."""
     if target.flipped != state.flipped:
-        return FoldAction.make("turn_over")
+        action = FoldAction.make("turn_over")
+        return action, sim.step(cp, state, action)
     if target.psi != state.psi:
         k = (target.psi - state.psi) % 8
         k = (-k) % 8 if state.flipped else k
-        return FoldAction.make("rotate", angle=45.0 * k)
+        action = FoldAction.make("rotate", angle=45.0 * k)
+        return action, sim.step(cp, state, action)
     changed_alpha = np.flatnonzero(target.alpha != state.alpha)
     changed_rho = np.flatnonzero(target.rho != state.rho)
     if len(changed_alpha):
-        edges, ops = changed_alpha, ("valley", "mountain", "unfold", *_REVERSE_OPS)
-    else:
-        edges, ops = changed_rho, ("precrease",)
+        found = _find_line_op(sim, cp, state, target, changed_alpha)
+        if found is not None:
+            return found
+        return _find_compound(sim, cp, state, target, changed_alpha)
+    for e in changed_rho.tolist():
+        for side in ("left", "right"):
+            for scope in ("all", "flap"):
+                action = FoldAction.make("precrease", e, side, scope, 180.0, n_edges=cp.n_edges)
+                result = sim.step(cp, state, action)
+                if result.valid and _same(result.next_state, target):
+                    return action, result
+    return None
+
+
+def _find_line_op(
+    sim: Level0Sim, cp: CreasePattern, state: FoldState, target: FoldState, edges: np.ndarray
+) -> tuple[FoldAction, StepResult] | None:
+    ch = _StepChange.of(cp, state, target)
+    if not ch.clean or not ch.moved.any():
+        return None  # no line op moves faces that way (a compound op may)
+    viewer = -1 if state.flipped else 1
+    simple = ch.changed == ch.cut  # a simple fold changes exactly its hinges
+    ops: list[str] = []
+    if simple and viewer in ch.towards:
+        ops.append("valley")
+    if simple and -viewer in ch.towards:
+        ops.append("mountain")
+    if simple and not target.alpha[list(ch.changed)].any():
+        ops.append("unfold")
+    if ch.cut <= ch.changed <= ch.cut | ch.inside:  # hinges and spine creases
+        ops.extend(_REVERSE_OPS)
+    if not ops:
+        return None
+    ef = cp.edges_faces
+    vf = state.vertices_folded
+    moved = ch.moved
     for e in edges.tolist():
+        u, v = cp.edges_vertices[e]
+        n, d = line_through(vf[u], vf[v])
+        side_now, _ = side_of_faces(state, n, d)
+        sides: list[tuple[str, bool]] = []  # the sides that can move M, whole side or not
+        for side, seed in (("left", int(ef[e, 0])), ("right", int(ef[e, 1]))):
+            if seed < 0 or not moved[seed]:
+                continue  # the seed face always moves
+            on_side = side_now == side_now[seed]
+            if on_side[moved].all():  # the moving set lies on the seed's side of L
+                sides.append((side, bool((on_side == moved).all())))
         for op in ops:
-            for side in ("left", "right"):
+            if op == "unfold" and abs(state.alpha[e]) < 180.0 - 1e-9:
+                continue  # unfold needs a folded seed (precondition)
+            for side, whole_side in sides:
+                all_failed = False
                 for scope in ("all", "flap"):
-                    angle = 180.0 if op in ("valley", "mountain", "precrease") else None
+                    if scope == "all" and not whole_side:
+                        continue  # scope all moves the whole side
+                    if scope == "flap" and (op == "unfold" or all_failed):
+                        continue  # the same moving set as the trial just made
+                    angle = 180.0 if op in ("valley", "mountain") else None
                     action = FoldAction.make(op, e, side, scope, angle, n_edges=cp.n_edges)
                     result = sim.step(cp, state, action)
                     if result.valid and _same(result.next_state, target):
-                        return action
-    if len(changed_alpha):
-        return _find_compound(sim, cp, state, target, changed_alpha)
+                        return action, result
+                    # Scope flap moves the same set when it moves the whole side, and
+                    # runs the same fold then; only the face-crossing test differs.
+                    all_failed = scope == "all" and result.reason is not Reason.LINE_CUTS_FACE
     return None
 
 
 def _find_compound(
     sim: Level0Sim, cp: CreasePattern, state: FoldState, target: FoldState, edges: np.ndarray
-) -> FoldAction | None:
+) -> tuple[FoldAction, StepResult] | None:
     """A compound token op reproducing the step: only ops whose signature accepts the
     step's crease change are tried, and only seeds whose kept face (the seed's face on the
     side that does not move) keeps its isometry in the target — the completion holds that
@@ -165,5 +279,5 @@ def _find_compound(
                 action = FoldAction.make(op, e, side, "all", None, n_edges=cp.n_edges)
                 result = sim.step(cp, state, action)
                 if result.valid and _same(result.next_state, target):
-                    return action
+                    return action, result
     return None
