@@ -178,7 +178,9 @@ def _find_action(
     scope ``all`` whose moving side is not exactly the moved faces, a simple fold whose
     hinges are not exactly the changed creases or whose swing gives them the wrong sense,
     an unfold that would fold something, the second scope of an unfold (it always moves
-    the flap), and scope ``flap`` after scope ``all`` failed with the same moving set."""
+    the flap), a fold line across which the moved faces' target isometries are not
+    reflections of their current ones, and scope ``flap`` after scope ``all`` failed with
+    the same moving set."""
     if target.flipped != state.flipped:
         action = FoldAction.make("turn_over")
         return action, sim.step(cp, state, action)
@@ -226,9 +228,18 @@ def _find_line_op(
     ef = cp.edges_faces
     vf = state.vertices_folded
     moved = ch.moved
+    mats, trans = state.faces_matrix[moved], state.faces_translation[moved]
+    t_mats, t_trans = target.faces_matrix[moved], target.faces_translation[moved]
     for e in edges.tolist():
         u, v = cp.edges_vertices[e]
         n, d = line_through(vf[u], vf[v])
+        # Every line op reflects its moving set across L (linefold.reflect_moving): the
+        # moved faces' target isometries must be those reflections.
+        r = np.eye(2) - 2.0 * np.outer(n, n)
+        if (np.abs(r @ mats - t_mats).max() > 1e-6) or (
+            np.abs(trans @ r.T + 2.0 * d * n - t_trans).max() > 1e-6 * cp.scale
+        ):
+            continue
         side_now, _ = side_of_faces(state, n, d)
         sides: list[tuple[str, bool]] = []  # the sides that can move M, whole side or not
         for side, seed in (("left", int(ef[e, 0])), ("right", int(ef[e, 1]))):
