@@ -43,6 +43,12 @@ changes with it by one rule (SPEC §3, ``docs/ops.md``), never by per-model code
    with ``precondition`` naming the vertices where the search stood (no best-so-far is
    passed off as the minimum).
 
+Speed (the search is unchanged by it): a vertex's local flat-foldability depends only on
+its sector angles and edge values, so per CP the sectors are computed once and the
+flat-folding value tuples of each vertex are tabulated (odd subsets, Kawasaki and Maekawa
+failures never reach the crimp test); within a search a vertex's sorted options are
+memoized by the values already decided on its edges.
+
 The result is a :class:`~fold_env.sim.linefold.LineFoldOutcome`; on failure the state is
 untouched and the reason typed (``precondition`` with the vertices where no local
 assignment was left, or the refold's own reason for the best candidate).

@@ -14,7 +14,12 @@ the program there:
    s*_{k+1} (crease angles, crease memory, face isometries, layer order, view) is kept.
    The order of trial is fixed (edge index, then op — valley, mountain, unfold, inside
    and outside reverse —, then left/right, then all/flap), so grounding is deterministic;
-   a step with no matching action is reported, never guessed;
+   a step with no matching action is reported, never guessed. Trials that provably cannot
+   reproduce the step are skipped without running the simulator (``_find_action``: every
+   line op reflects its moving set across L and keeps the rest, so the moved faces, their
+   reflections and the changed creases rule most candidates out); the order of the others
+   is unchanged, so the action found is the same first match (tested against the unpruned
+   order), and the matching trial's result is kept as the step's state;
 3. a step no line op reproduces is tried as a compound op (collapse, squash, petal,
    rabbit_ear, sink; :mod:`fold_env.sim.completion`): the ops whose signature accepts the
    step's change, seeded at each changed edge (edge index, then left/right).

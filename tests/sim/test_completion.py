@@ -262,3 +262,29 @@ def test_whole_crane_grounds_with_token_compound_ops() -> None:
     t0 = time.perf_counter()
     r = Level0Sim().step(g.cp, g.states[k], g.actions[k])
     assert r.valid and time.perf_counter() - t0 < 5.0
+
+
+def test_flat_fold_tables_hold_exactly_the_local_assignments_that_fold_flat(
+    bird: GroundedProgram,
+) -> None:
+    # The per-vertex table (subsets pre-filtered by parity, Kawasaki and Maekawa) against
+    # the direct test of every value tuple.
+    import itertools
+
+    from fold_env.sim.completion import _flat_table, _Search, _tables
+
+    cp = bird.cp
+    search = _Search(bird.states[0], Op.COLLAPSE, 0, 0, SearchLimits(), True)
+    tab = _tables(cp)
+    checked = 0
+    for v in range(cp.n_vertices):
+        deg = len(tab.inc[v])
+        if cp.vertices_is_boundary[v] or deg > 8:
+            continue
+        direct = {
+            t for t in itertools.product((-180.0, 0.0, 180.0), repeat=deg) if search._flat_ok(v, t)
+        }
+        assert set(_flat_table(tab, v)) == direct
+        assert len(direct) > 1
+        checked += 1
+    assert checked >= 5

@@ -45,3 +45,49 @@ def test_an_invalid_run_is_refused() -> None:
     run = run_line_program([LineStep("valley", ((1, 0), (2, 2)), moving=(1, 1))])
     with pytest.raises(GroundingError):
         ground_program(run)
+
+
+def _first_match_unpruned(sim: Level0Sim, cp, state: FoldState, target: FoldState):
+    """The documented trial order with no candidate ruled out (the reference the pruned
+    search must agree with): changed edge, op, side, scope; then compound ops."""
+    import numpy as np
+
+    from fold_env.sim.completion import COMPOUND_OPS
+
+    changed = np.flatnonzero(target.alpha != state.alpha)
+    if len(changed):
+        edges, ops = changed, ("valley", "mountain", "unfold", "inside_reverse", "outside_reverse")
+    else:
+        edges, ops = np.flatnonzero(target.rho != state.rho), ("precrease",)
+    for e in edges.tolist():
+        for op in ops:
+            for side in ("left", "right"):
+                for scope in ("all", "flap"):
+                    angle = 180.0 if op in ("valley", "mountain", "precrease") else None
+                    a = FoldAction.make(op, e, side, scope, angle, n_edges=cp.n_edges)
+                    r = sim.step(cp, state, a)
+                    if r.valid and r.next_state.evolve(t=0) == target.evolve(t=0):
+                        return a
+    for op in COMPOUND_OPS if len(changed) else ():
+        for e in changed.tolist():
+            for side in ("left", "right"):
+                a = FoldAction.make(op.value, e, side, "all", None, n_edges=cp.n_edges)
+                r = sim.step(cp, state, a)
+                if r.valid and r.next_state.evolve(t=0) == target.evolve(t=0):
+                    return a
+    return None
+
+
+@pytest.mark.parametrize("name", ["kabuto", "airplane", "bird_base"])
+def test_pruned_grounding_finds_the_first_match_of_the_full_order(name: str) -> None:
+    # Candidate pruning only skips trials that cannot reproduce the step: each step's
+    # action is the first match of the unpruned trial order (the bird base has reverse
+    # candidates and three compound steps).
+    from test_compound import BIRD_BASE
+
+    g = ground_program(run_line_program(BIRD_BASE if name == "bird_base" else PROGRAMS[name]))
+    sim = Level0Sim()
+    for k, action in enumerate(g.actions):
+        if action.op.value in ("turn_over", "rotate"):
+            continue
+        assert _first_match_unpruned(sim, g.cp, g.states[k], g.states[k + 1]) == action, k
