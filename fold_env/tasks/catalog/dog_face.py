@@ -6,8 +6,8 @@ point behind. 4 steps, ops V and M, flat.
 
 Parameters: ``ear`` — where the ear creases meet the long edge (distance from its middle,
 along it); ``tilt`` — the ears' angle away from the 22.5° family's line (degrees);
-``chin`` — how far down the chin is folded behind. OOD: the widest ears and the deepest
-chin never appear in training.
+``chin`` — how far down the chin is folded behind. 5 × 3 × 2 = 30 settings; OOD: the
+widest ears (ear = 0.33, range extrapolation) never appear in training (6 settings, 20 %).
 """
 
 from __future__ import annotations
@@ -45,18 +45,18 @@ CATEGORY = Category(
     params=(
         Param(
             "ear",
-            (0.2, 0.25, 0.3),
+            (0.2, 0.25, 0.28, 0.3),
             ood=(0.33,),
-            words={0.2: "with small ears", 0.3: "with big ears", 0.33: "with very big ears"},
+            words={
+                0.2: "with small ears",
+                0.28: "with large ears",
+                0.3: "with big ears",
+                0.33: "with very big ears",
+            },
         ),
         Param("tilt", (0.0, 5.0, -5.0), words={5.0: "ears turned out", -5.0: "ears turned in"}),
-        Param(
-            "chin",
-            (0.25, 0.2, 0.3),
-            ood=(0.35,),
-            words={0.2: "a short chin", 0.3: "a long chin", 0.35: "a very long chin"},
-        ),
+        Param("chin", (0.25, 0.3), words={0.3: "a long chin"}),
     ),
     program=program,
-    ood_doc="ear = 0.33 (wider ears) and chin = 0.35 (deeper chin) are held out.",
+    ood_doc="ear = 0.33 (ears wider than any in training) is held out.",
 )
