@@ -41,8 +41,8 @@ def program(p: Setting) -> list[S]:
         S("valley", ((1, 0), (0, 1)), moving=(1, 1)),
         S("valley", ((1, 0.5), (0.5, 0.5)), moving=(1, 0)),
         S("valley", ((0, 0.5), (0.5, 0.5)), moving=(0, 1)),
-        S("valley", right, moving=(0.99, 0.01), scope="flap", flap=(0.99, 0.01)),
-        S("valley", left, moving=(0.01, 0.99), scope="flap", flap=(0.01, 0.99)),
+        S("valley", right, moving=(0.98, 0.01), scope="flap", flap=(0.98, 0.01)),
+        S("valley", left, moving=(0.01, 0.98), scope="flap", flap=(0.01, 0.98)),
         S("valley", ((1, f1), (f1, 1)), moving=(1, 1), scope="flap", flap=(0.99, 0.99)),
         S("valley", ((1 - f2, 0), (0, 1 - f2)), moving=(0, 0), scope="flap", flap=(0.01, 0.01)),
     ]
