@@ -1,0 +1,172 @@
+"""Flapping bird (intermediate tier): the bird base, neck and tail reversed up, a head.
+
+Source: the traditional flapping bird (models.md I3). The bird base exactly as models.md
+C1 builds it (and as ``bird_base.fold`` stores it): precrease both diagonals and both
+midlines, collapse to the preliminary base, kite-fold the front flap's lower edges to the
+centre and the top triangle down (precreases), petal fold the front, turn over, the same
+at the back. Then, with the base seen from the front, inside reverse fold both lower
+flaps — unnarrowed, unlike the crane — up and out between the wings along a line from the
+hinge centre (neck and tail), and inside reverse fold the neck's tip (head). Ops: Pc ×9,
+collapse ×3 (preliminary base, two petal folds), TO ×2, IR ×3.
+
+The diagram's last step curves the wings and pulls the tail to flap them (3-D, partial
+angles: Level-0 has none), so the target is the flat bird before that shaping.
+
+Parameters: ``neck`` and ``tail`` — the angle between each raised flap and the body's
+axis (degrees; 45° puts them where the crane's neck goes); ``head`` — how far from the
+neck's tip the head's reverse fold crosses the spine (paper units). OOD: a neck raised at
+65°, steeper than any training instance.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ...sim.program import LineStep as S
+from ..types import Category, Param, Setting
+
+R2 = float(np.sqrt(2))
+C = (0.5, 0.5)
+# Midline points at distance 1 − √2/2 from the centre, and the hinge's diagonal points.
+W, SOUTH = (R2 / 2 - 0.5, 0.5), (0.5, R2 / 2 - 0.5)
+E, N = (1.5 - R2 / 2, 0.5), (0.5, 1.5 - R2 / 2)
+SW, NE = (R2 / 4, R2 / 4), (1 - R2 / 4, 1 - R2 / 4)
+
+
+def petal(tip, a, b, mid, hold) -> S:  # type: ignore[no-untyped-def]
+    """Petal fold of the flap whose tip is paper corner ``tip``: kite creases tip→a, tip→b
+    and their mirror copies behind (from the neighbouring corners) M, the hinge a–mid–b
+    V, the outer midline pieces (edge→a, edge→b) unfold."""
+    ta, tb = (tip[0], 1 - tip[1]), (1 - tip[0], tip[1])
+    ea, eb = (tip[0], 0.5), (0.5, tip[1])
+    return S(
+        "collapse",
+        creases=(
+            (tip, a, "M"),
+            (ta, a, "M"),
+            (tip, b, "M"),
+            (tb, b, "M"),
+            (a, mid, "V"),
+            (mid, b, "V"),
+            (ea, a, "F"),
+            (eb, b, "F"),
+        ),
+        hold=hold,
+        note="petal fold",
+    )
+
+
+#: The bird base (models.md C1), last seen from the back.
+BIRD_BASE: tuple[S, ...] = (
+    S("precrease", ((0, 0), (1, 1)), moving=(1, 0)),
+    S("precrease", ((0, 1), (1, 0)), moving=(1, 1)),
+    S("precrease", ((0, 0.5), (1, 0.5)), moving=(0.5, 1)),
+    S("precrease", ((0.5, 0), (0.5, 1)), moving=(1, 0.5)),
+    S(
+        "collapse",
+        creases=(((0, 1), (1, 0), "V"), ((0, 0.5), (1, 0.5), "M"), ((0.5, 0), (0.5, 1), "M")),
+        hold=(0.3, 0.1),
+        note="preliminary base",
+    ),
+    S("precrease", ((0, 0), W), moving=(0.02, 0.3), scope="flap", flap=(0.02, 0.3)),
+    S("precrease", ((0, 0), SOUTH), moving=(0.3, 0.02), scope="flap", flap=(0.3, 0.02)),
+    S("precrease", (W, SOUTH), moving=(0.45, 0.4), scope="flap", flap=(0.45, 0.4)),
+    petal((0, 0), W, SOUTH, SW, hold=(0.9, 0.8)),
+    S("turn_over"),
+    S("precrease", ((1, 1), E), moving=(0.98, 0.7), scope="flap", flap=(0.98, 0.7)),
+    S("precrease", ((1, 1), N), moving=(0.7, 0.98), scope="flap", flap=(0.7, 0.98)),
+    petal((1, 1), E, N, NE, hold=(0.3, 0.1)),
+)
+
+# Seen from the front, the bird base's axis runs along y = x: the lower flaps' tips (paper
+# corners (1,0), (0,1)) at the origin, the hinge centre at H = (√2/4, √2/4), and the lower
+# flap of corner (1,0) is the triangle (0,0), H, SIDE, folded along its spine (0,0)–H; its
+# near layer is the paper triangle (1,0), (1−√2/4, √2/4), (½, √2/2−½), placed by
+# (x, y) ↦ (1 − x, y), and the other flap is its mirror image in y = x.
+_H = np.array([R2 / 4, R2 / 4])
+_SIDE = np.array([0.5, R2 / 2 - 0.5])
+
+
+def _edge_point(beta: float) -> np.ndarray:
+    """Where the reverse fold line from H meets the flap's raw edge (0,0)–SIDE, for a flap
+    raised to ``beta`` degrees from the axis: reflecting the flap's direction (225°) across
+    the line gives 45° − beta, so the line runs at 315° − beta/2."""
+    phi = np.deg2rad(315.0 - beta / 2)
+    u = np.array([np.cos(phi), np.sin(phi)])
+    t, _ = np.linalg.solve(np.column_stack([_SIDE, -u]), _H)
+    return t * _SIDE
+
+
+def program(p: Setting) -> list[S]:
+    h = R2 / 4
+    qn, qt = _edge_point(float(p["neck"])), _edge_point(float(p["tail"]))
+    th = float(p["head"])
+    neck = ((1 - h, h), (float(1 - qn[0]), float(qn[1])))
+    tail = ((h, 1 - h), (float(qt[1]), float(1 - qt[0])))  # the mirror flap, corner (0,1)
+    return [
+        *BIRD_BASE,
+        S("turn_over", note="bird base seen from the front"),
+        S(
+            "inside_reverse",
+            neck,
+            moving=(0.97, 0.015),
+            scope="flap",
+            flap=(0.97, 0.015),
+            note="neck",
+        ),
+        S(
+            "inside_reverse",
+            tail,
+            moving=(0.015, 0.97),
+            scope="flap",
+            flap=(0.015, 0.97),
+            note="tail",
+        ),
+        # Head: the line crosses the neck's spine (paper x + y = 1) at (1 − th, th), at 45°
+        # to it (the paper vertical), as in the crane.
+        S(
+            "inside_reverse",
+            ((1 - th, th), (1 - th, th / 2)),
+            moving=(0.99, 0.005),
+            scope="flap",
+            flap=(0.99, 0.005),
+            note="head",
+        ),
+    ]
+
+
+CATEGORY = Category(
+    name="flapping_bird",
+    tier="intermediate",
+    title="Flapping bird",
+    nouns=("flapping bird", "bird", "flapping crane"),
+    source=__doc__ or "",
+    final="flat",
+    params=(
+        Param(
+            "neck",
+            (45.0, 35.0, 55.0),
+            ood=(65.0,),
+            words={
+                35.0: "with a low neck",
+                55.0: "with a raised neck",
+                65.0: "with a steeply raised neck",
+            },
+            doc="angle between the neck and the body's axis (degrees)",
+        ),
+        Param(
+            "tail",
+            (45.0, 35.0, 55.0),
+            words={35.0: "with a low tail", 55.0: "with a raised tail"},
+            doc="angle between the tail and the body's axis (degrees)",
+        ),
+        Param(
+            "head",
+            (0.1, 0.13),
+            words={0.1: "with a small head", 0.13: "with a big head"},
+            doc="distance from the neck's tip to the head fold along the spine",
+        ),
+    ),
+    program=program,
+    ood_doc="neck = 65° (a steeper neck than in training, range extrapolation) is held out.",
+)
