@@ -132,11 +132,11 @@ CATEGORY = Category(
     params=(
         Param(
             "corner",
-            (0.5, 0.45, 0.4),
+            (0.5, 0.45, 0.42),
             ood=(0.35,),
             words={
                 0.45: "with the corners just short of the top",
-                0.4: "with the corners well short of the top",
+                0.42: "with the corners well short of the top",
                 0.35: "with the corners far short of the top",
             },
             doc="height on the centre line the bottom corners are folded to (½ = top point)",
