@@ -19,6 +19,23 @@ __all__ = ["CATEGORY_MODULES", "all_categories", "get_category"]
 CATEGORY_MODULES: tuple[str, ...] = (
     # simple
     "dog_face",
+    "airplane",
+    "cup",
+    "heart",
+    "kabuto",
+    "cicada",
+    "swan",
+    "house",
+    "pinwheel",
+    "fortune_teller",
+    # intermediate
+    "waterbomb",
+    "flapping_bird",
+    "fish",
+    "masu_box",
+    "square_twist",
+    "miura_ori",
+    "box_pleat_relief",
     # complex
     "crane",
     "twist_tessellation",
