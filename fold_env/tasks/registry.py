@@ -36,6 +36,7 @@ CATEGORY_MODULES: tuple[str, ...] = (
     "square_twist",
     "miura_ori",
     "box_pleat_relief",
+    "lily",
     # complex
     "crane",
     "twist_tessellation",
