@@ -16,12 +16,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from shapely import MultiLineString, unary_union
+from catalog_helpers import SIM, cp_key, creases, final_cp, run_valid, same_lines
+from shapely import MultiLineString
 
-from fold_env.cp import CreasePattern, canonicalize, load
-from fold_env.sim.level0 import Level0Sim
-from fold_env.sim.program import ProgramRun, run_line_program
-from fold_env.sim.state import FoldState
+from fold_env.cp import canonicalize, load
+from fold_env.sim.program import run_line_program
 from fold_env.tasks.build import TaskBuildError, build_instance
 from fold_env.tasks.symmetry import SYMMETRY_NAMES, transform_program
 from fold_env.tasks.types import Category
@@ -37,54 +36,10 @@ MODULES = (
     "box_pleat_relief",
 )
 R2 = float(np.sqrt(2))
-SIM = Level0Sim()
 
 
 def category(name: str) -> Category:
     return import_module(f"fold_env.tasks.catalog.{name}").CATEGORY
-
-
-def run_valid(steps, label: str) -> ProgramRun:  # type: ignore[no-untyped-def]
-    run = run_line_program(steps, sim=SIM)
-    if not run.valid:
-        k = run.failed_step
-        r = run.results[k]
-        raise AssertionError(
-            f"{label}: step {k} ({steps[k].op} {steps[k].note}) {r.reason}: {r.info['attribution']}"
-        )
-    return run
-
-
-def final_cp(state: FoldState) -> CreasePattern:
-    return state.cp.replace(edges_assignment=state.z.tolist(), edges_foldAngle=state.alpha)
-
-
-def cp_key(cp: CreasePattern) -> tuple[bytes, bytes, tuple[str, ...]]:
-    c = canonicalize(cp)[0]
-    return (
-        np.round(c.vertices_coords, 7).tobytes(),
-        c.edges_vertices.tobytes(),
-        tuple(c.edges_assignment.tolist()),
-    )
-
-
-def creases(state: FoldState, label: str):  # type: ignore[no-untyped-def]
-    """The union of the state's creases with ``label`` (M, V or F), as paper segments."""
-    xy = state.cp.vertices_coords
-    segs = [
-        xy[e].tolist() for e, z in zip(state.cp.edges_vertices, state.z, strict=True) if z == label
-    ]
-    return unary_union(MultiLineString(segs)) if segs else MultiLineString()
-
-
-def same_lines(got, want: list) -> bool:  # type: ignore[no-untyped-def]
-    """Two sets of segments cover the same points (up to floating error)."""
-    w = unary_union(MultiLineString([list(s) for s in want]))
-    return (
-        abs(got.length - w.length) < 1e-7
-        and w.buffer(1e-9).contains(got)
-        and got.buffer(1e-9).contains(w)
-    )
 
 
 # ----------------------------------------------------------------------------- metadata

@@ -14,18 +14,15 @@ from functools import cache
 
 import numpy as np
 import pytest
-from shapely import MultiLineString, unary_union
+from catalog_helpers import SIM, cp_key, creases, final_cp, run_valid, same_lines
+from shapely import MultiLineString
 
-from fold_env.cp import CreasePattern, canonicalize
-from fold_env.sim.level0 import Level0Sim
-from fold_env.sim.program import ProgramRun, run_line_program
 from fold_env.sim.state import FoldState
 from fold_env.tasks.build import build_instance
 from fold_env.tasks.catalog.lily import CATEGORY as LILY
 from fold_env.tasks.catalog.lily import FROG_BASE, H, stem_program
 from fold_env.tasks.symmetry import SYMMETRY_NAMES, transform_program
 
-SIM = Level0Sim()
 R4 = float(np.sqrt(2)) / 4
 
 
@@ -35,47 +32,6 @@ FROG_BASE_NOT_SYMMETRIC = pytest.mark.xfail(
     "every symmetry but identity and flip_antidiag: step 20, the first petal-fold collapse, "
     "'the collapsed paper has no layer order' (fixed_conflict / orientation_conflict)",
 )
-
-
-def run_valid(steps, label: str, start: FoldState | None = None) -> ProgramRun:  # type: ignore[no-untyped-def]
-    run = run_line_program(steps, start=start, sim=SIM)
-    if not run.valid:
-        k = run.failed_step
-        r = run.results[k]
-        raise AssertionError(
-            f"{label}: step {k} ({steps[k].op} {steps[k].note}) {r.reason}: {r.info['attribution']}"
-        )
-    return run
-
-
-def final_cp(state: FoldState) -> CreasePattern:
-    return state.cp.replace(edges_assignment=state.z.tolist(), edges_foldAngle=state.alpha)
-
-
-def cp_key(cp: CreasePattern) -> tuple[bytes, bytes, tuple[str, ...]]:
-    c = canonicalize(cp)[0]
-    return (
-        np.round(c.vertices_coords, 7).tobytes(),
-        c.edges_vertices.tobytes(),
-        tuple(c.edges_assignment.tolist()),
-    )
-
-
-def creases(state: FoldState, label: str):  # type: ignore[no-untyped-def]
-    xy = state.cp.vertices_coords
-    segs = [
-        xy[e].tolist() for e, z in zip(state.cp.edges_vertices, state.z, strict=True) if z == label
-    ]
-    return unary_union(MultiLineString(segs)) if segs else MultiLineString()
-
-
-def same_lines(got, want: list) -> bool:  # type: ignore[no-untyped-def]
-    w = unary_union(MultiLineString([list(s) for s in want]))
-    return (
-        abs(got.length - w.length) < 1e-7
-        and w.buffer(1e-9).contains(got)
-        and got.buffer(1e-9).contains(w)
-    )
 
 
 @cache

@@ -24,59 +24,7 @@ import numpy as np
 
 from ...sim.program import LineStep as S
 from ..types import Category, Param, Setting
-
-R2 = float(np.sqrt(2))
-C = (0.5, 0.5)
-# Midline points at distance 1 − √2/2 from the centre, and the hinge's diagonal points.
-W, SOUTH = (R2 / 2 - 0.5, 0.5), (0.5, R2 / 2 - 0.5)
-E, N = (1.5 - R2 / 2, 0.5), (0.5, 1.5 - R2 / 2)
-SW, NE = (R2 / 4, R2 / 4), (1 - R2 / 4, 1 - R2 / 4)
-
-
-def petal(tip, a, b, mid, hold) -> S:  # type: ignore[no-untyped-def]
-    """Petal fold of the flap whose tip is paper corner ``tip``: kite creases tip→a, tip→b
-    and their mirror copies behind (from the neighbouring corners) M, the hinge a–mid–b
-    V, the outer midline pieces (edge→a, edge→b) unfold."""
-    ta, tb = (tip[0], 1 - tip[1]), (1 - tip[0], tip[1])
-    ea, eb = (tip[0], 0.5), (0.5, tip[1])
-    return S(
-        "collapse",
-        creases=(
-            (tip, a, "M"),
-            (ta, a, "M"),
-            (tip, b, "M"),
-            (tb, b, "M"),
-            (a, mid, "V"),
-            (mid, b, "V"),
-            (ea, a, "F"),
-            (eb, b, "F"),
-        ),
-        hold=hold,
-        note="petal fold",
-    )
-
-
-#: The bird base (models.md C1), last seen from the back.
-BIRD_BASE: tuple[S, ...] = (
-    S("precrease", ((0, 0), (1, 1)), moving=(1, 0)),
-    S("precrease", ((0, 1), (1, 0)), moving=(1, 1)),
-    S("precrease", ((0, 0.5), (1, 0.5)), moving=(0.5, 1)),
-    S("precrease", ((0.5, 0), (0.5, 1)), moving=(1, 0.5)),
-    S(
-        "collapse",
-        creases=(((0, 1), (1, 0), "V"), ((0, 0.5), (1, 0.5), "M"), ((0.5, 0), (0.5, 1), "M")),
-        hold=(0.3, 0.1),
-        note="preliminary base",
-    ),
-    S("precrease", ((0, 0), W), moving=(0.02, 0.3), scope="flap", flap=(0.02, 0.3)),
-    S("precrease", ((0, 0), SOUTH), moving=(0.3, 0.02), scope="flap", flap=(0.3, 0.02)),
-    S("precrease", (W, SOUTH), moving=(0.45, 0.4), scope="flap", flap=(0.45, 0.4)),
-    petal((0, 0), W, SOUTH, SW, hold=(0.9, 0.8)),
-    S("turn_over"),
-    S("precrease", ((1, 1), E), moving=(0.98, 0.7), scope="flap", flap=(0.98, 0.7)),
-    S("precrease", ((1, 1), N), moving=(0.7, 0.98), scope="flap", flap=(0.7, 0.98)),
-    petal((1, 1), E, N, NE, hold=(0.3, 0.1)),
-)
+from ._bases import BIRD_BASE, R2
 
 # Seen from the front, the bird base's axis runs along y = x: the lower flaps' tips (paper
 # corners (1,0), (0,1)) at the origin, the hinge centre at H = (√2/4, √2/4), and the lower

@@ -1,0 +1,59 @@
+"""Helpers the category tests share: run a program and insist it is valid, compare CPs."""
+
+from __future__ import annotations
+
+import numpy as np
+from shapely import MultiLineString, unary_union
+
+from fold_env.cp import CreasePattern, canonicalize
+from fold_env.sim.level0 import Level0Sim
+from fold_env.sim.program import ProgramRun, run_line_program
+from fold_env.sim.state import FoldState
+
+SIM = Level0Sim()
+
+
+def run_valid(steps, label: str, start: FoldState | None = None) -> ProgramRun:  # type: ignore[no-untyped-def]
+    """Replay ``steps``; fail naming the first invalid step, its reason and attribution."""
+    run = run_line_program(steps, start=start, sim=SIM)
+    if not run.valid:
+        k = run.failed_step
+        r = run.results[k]
+        raise AssertionError(
+            f"{label}: step {k} ({steps[k].op} {steps[k].note}) {r.reason}: {r.info['attribution']}"
+        )
+    return run
+
+
+def final_cp(state: FoldState) -> CreasePattern:
+    """The state's crease pattern labelled with its creases (M/V/F)."""
+    return state.cp.replace(edges_assignment=state.z.tolist(), edges_foldAngle=state.alpha)
+
+
+def cp_key(cp: CreasePattern) -> tuple[bytes, bytes, tuple[str, ...]]:
+    """Canonical coordinates, edges and labels: equal keys are the same crease pattern."""
+    c = canonicalize(cp)[0]
+    return (
+        np.round(c.vertices_coords, 7).tobytes(),
+        c.edges_vertices.tobytes(),
+        tuple(c.edges_assignment.tolist()),
+    )
+
+
+def creases(state: FoldState, label: str):  # type: ignore[no-untyped-def]
+    """The union of the state's creases with ``label`` (M, V or F), as paper segments."""
+    xy = state.cp.vertices_coords
+    segs = [
+        xy[e].tolist() for e, z in zip(state.cp.edges_vertices, state.z, strict=True) if z == label
+    ]
+    return unary_union(MultiLineString(segs)) if segs else MultiLineString()
+
+
+def same_lines(got, want: list) -> bool:  # type: ignore[no-untyped-def]
+    """Two sets of segments cover the same points (up to floating error)."""
+    w = unary_union(MultiLineString([list(s) for s in want]))
+    return (
+        abs(got.length - w.length) < 1e-7
+        and w.buffer(1e-9).contains(got)
+        and got.buffer(1e-9).contains(w)
+    )
