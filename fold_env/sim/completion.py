@@ -268,6 +268,8 @@ class _Search:
     root: int
     limits: SearchLimits
     verify: bool
+    #: the reduction pass (step 5b): each edge keeps its value or takes this one, at no cost
+    within: np.ndarray | None = None
     domain: list[tuple[float, ...]] = field(default_factory=list)
     cost: list[dict[float, int]] = field(default_factory=list)
     nodes: int = 0
@@ -276,6 +278,7 @@ class _Search:
     stuck: set[int] = field(default_factory=set)
     best: tuple[int, int] | None = None
     best_out: LineFoldOutcome | None = None
+    best_alpha: np.ndarray | None = None
     first_fail: LineFoldOutcome | None = None
     frontier: list[int] = field(default_factory=list)
 
@@ -283,9 +286,15 @@ class _Search:
         st, cp = self.state, self.state.cp
         alpha, rho, z0 = st.alpha.tolist(), st.rho.tolist(), cp.edges_assignment.tolist()
         boundary = cp.edges_is_boundary.tolist()
+        within = self.within.tolist() if self.within is not None else None
         for e in range(cp.n_edges):
             a = float(alpha[e])
             zv = _zval(z0[e])
+            if within is not None:
+                dom_w = (a, float(within[e])) if within[e] != a else (a,)
+                self.domain.append(dom_w)
+                self.cost.append({x: 0 for x in dom_w})
+                continue
             if boundary[e] or z0[e] == "B":
                 dom: tuple[float, ...] = (a,)
             elif rho[e] > 0:
@@ -460,7 +469,7 @@ class _Search:
             verify=self.verify,
         )
         if out.valid:
-            self.best, self.best_out = (dc, dn), out
+            self.best, self.best_out, self.best_alpha = (dc, dn), out, alpha
         elif self.first_fail is None:
             self.first_fail = out
 
@@ -508,7 +517,20 @@ def complete(
             edges=(seed,),
         )
     if search.best_out is not None:
-        return search.best_out
+        assert search.best_alpha is not None
+        # Step 5b: the smallest sub-completion of the best one (same values on a subset of
+        # its changed edges) that is itself a completion; the best one if there is none.
+        sub = _Search(state, op, seed, root, limits or SearchLimits(), verify, search.best_alpha)
+        sub.run()
+        if sub.capped:
+            return _fail(
+                Reason.PRECONDITION,
+                f"{op}: the search for the smallest sub-completion reached its cap "
+                f"({sub.nodes} local assignments, {sub.checks} refolds)",
+                vertices=tuple(sorted(sub.stuck | set(sub.frontier))),
+                edges=(seed,),
+            )
+        return sub.best_out if sub.best_out is not None else search.best_out
     if search.first_fail is not None:
         att = search.first_fail.attribution or Attribution()
         return LineFoldOutcome(

@@ -22,7 +22,15 @@ the program there:
    order), and the matching trial's result is kept as the step's state;
 3. a step no line op reproduces is tried as a compound op (collapse, squash, petal,
    rabbit_ear, sink; :mod:`fold_env.sim.completion`): the ops whose signature accepts the
-   step's change, seeded at each changed edge (edge index, then left/right).
+   step's change, seeded at each changed edge (edge index, then left/right);
+4. a step no single token reproduces (two rabbit ears at once, two flaps unfolded at once,
+   an accordion pleat: changes on lines that share no interior vertex, which no one
+   completion reaches) is grounded as several token actions (``_find_split``): a first
+   action is kept if it is valid and every crease it changes takes the step's target
+   value (a part of the step), and the rest of the step is grounded from its result, in
+   the same fixed order (changed edge, op — line ops, then compound ops —, side, scope),
+   depth first, within a fixed budget of simulator trials. The actions of one step are
+   recorded with its index (``GroundedProgram.steps``).
 """
 
 from __future__ import annotations
@@ -62,6 +70,9 @@ class GroundedProgram:
     cp: CreasePattern
     actions: tuple[FoldAction, ...]
     states: tuple[FoldState, ...]
+    #: per action, the index (from 1) of the line-mode step it grounds (a step no single
+    #: token reproduces grounds to several actions, see the module docstring)
+    steps: tuple[int, ...] = ()
 
 
 def _reindex(state: FoldState, cp: CreasePattern, m: IndexMap) -> FoldState:
@@ -109,19 +120,92 @@ def ground_program(run: ProgramRun, *, sim: Level0Sim | None = None) -> Grounded
     canon, m = canonicalize(final)
     targets = [_reindex(refine_state(s, final), canon, m) for s in run.states]
     actions: list[FoldAction] = []
+    step_of: list[int] = []
     state = targets[0]
     states = [state]
     for k in range(1, len(targets)):
         target = targets[k]
         found = _find_action(sim, canon, state, target)
-        if found is None:
+        parts = [found] if found is not None else _find_split(sim, canon, state, target)
+        if parts is None:
             raise GroundingError(k, "no token action on the final CP reproduces this step")
-        action, result = found
-        actions.append(action)
-        # The matching trial's result is the step's result (the simulator is deterministic).
-        state = result.next_state
-        states.append(state)
-    return GroundedProgram(cp=canon, actions=tuple(actions), states=tuple(states))
+        for action, result in parts:
+            actions.append(action)
+            step_of.append(k)
+            # The matching trial's result is the step's result (the simulator is
+            # deterministic).
+            state = result.next_state
+            states.append(state)
+    return GroundedProgram(
+        cp=canon, actions=tuple(actions), states=tuple(states), steps=tuple(step_of)
+    )
+
+
+#: Simulator trials one step's split search may make (``_find_split``).
+SPLIT_BUDGET = 400
+#: At most this many token actions ground one line-mode step.
+SPLIT_DEPTH = 6
+
+
+def _find_split(
+    sim: Level0Sim, cp: CreasePattern, state: FoldState, target: FoldState
+) -> list[tuple[FoldAction, StepResult]] | None:
+    """Several token actions that together reproduce the step (module docstring, 4).
+
+    A first action must change at least one crease and only to its target value (so each
+    part brings the state strictly closer to the target and the depth is bounded by the
+    number of changed creases); the trials follow the fixed order of
+    :func:`_part_candidates`, depth first, so the split found is deterministic."""
+    budget = [SPLIT_BUDGET]
+
+    def go(s: FoldState, depth: int) -> list[tuple[FoldAction, StepResult]] | None:
+        for action, result in _part_candidates(sim, cp, s, target, budget):
+            nxt = result.next_state
+            if _same(nxt, target):
+                return [(action, result)]
+            if depth <= 1:
+                continue
+            found = _find_action(sim, cp, nxt, target)
+            if found is not None:
+                return [(action, result), found]
+            if depth > 2:
+                rest = go(nxt, depth - 1)
+                if rest is not None:
+                    return [(action, result), *rest]
+            if budget[0] <= 0:
+                return None
+        return None
+
+    if target.flipped != state.flipped or target.psi != state.psi:
+        return None
+    return go(state, SPLIT_DEPTH)
+
+
+def _part_candidates(
+    sim: Level0Sim, cp: CreasePattern, state: FoldState, target: FoldState, budget: list[int]
+):
+    """Valid token actions whose crease changes are a non-empty part of the step's."""
+    changed = np.flatnonzero(target.alpha != state.alpha)
+    ops = ("valley", "mountain", "unfold", *_REVERSE_OPS, *(op.value for op in COMPOUND_OPS))
+    line_ops = {"valley", "mountain", "unfold", *_REVERSE_OPS}
+    for e in changed.tolist():
+        for op in ops:
+            if op == "unfold" and abs(state.alpha[e]) < 180.0 - 1e-9:
+                continue  # unfold needs a folded seed (precondition)
+            for side in ("left", "right"):
+                for scope in ("all", "flap") if op in line_ops else ("all",):
+                    if budget[0] <= 0:
+                        return
+                    budget[0] -= 1
+                    angle = 180.0 if op in ("valley", "mountain") else None
+                    action = FoldAction.make(op, e, side, scope, angle, n_edges=cp.n_edges)
+                    result = sim.step(cp, state, action)
+                    if not result.valid:
+                        continue
+                    a = result.next_state.alpha
+                    moved = np.flatnonzero(a != state.alpha)
+                    if len(moved) and (a[moved] == target.alpha[moved]).all():
+                        yield action, result
 
 
 @dataclass(frozen=True)

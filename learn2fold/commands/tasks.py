@@ -218,8 +218,14 @@ def run_show(args: argparse.Namespace) -> int:
         f"crease pattern G*: {inst.cp.n_vertices} vertices, {inst.cp.n_edges} edges, "
         f"{inst.cp.n_faces} faces"
     )
-    for k, (step, action) in enumerate(zip(inst.line_program, inst.actions, strict=True)):
-        print(f"{k + 1:>3}. {action.to_text():<32} {json.dumps(step.to_dict())}")
+    if len(inst.line_program) == len(inst.actions):
+        for k, (step, action) in enumerate(zip(inst.line_program, inst.actions, strict=True)):
+            print(f"{k + 1:>3}. {action.to_text():<32} {json.dumps(step.to_dict())}")
+    else:  # a step that no single token reproduces grounds to several actions
+        for k, action in enumerate(inst.actions):
+            print(f"{k + 1:>3}. {action.to_text()}")
+        for k, step in enumerate(inst.line_program):
+            print(f"  line step {k + 1}: {json.dumps(step.to_dict())}")
     if args.png:
         _state_sheet(inst, args.png)
         print(f"wrote {args.png}")
