@@ -92,9 +92,16 @@ _TOL = float(np.radians(DEFAULT_KAWASAKI_TOL_DEG))
 
 @dataclass(frozen=True)
 class SearchLimits:
-    """Caps of the completion search (see the module docstring, step 6)."""
+    """Caps of the completion search (see the module docstring, step 6).
 
-    nodes: int = 20_000
+    The bound prunes little on a long program's final CP (many edges are away from their
+    labels), so proving the best completion is close to enumerating the reachable local
+    assignments, and their number depends on the order the vertices are reached in, i.e.
+    on the CP's indexing: the crane's petal fold needs about 13 000 – 29 000 of them
+    depending on the symmetry. ``nodes`` leaves room above that (a symmetric instance must
+    not fail where the identity succeeds)."""
+
+    nodes: int = 60_000
     checks: int = 24
     vertex_options: int = 3**9
 

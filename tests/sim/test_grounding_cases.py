@@ -8,6 +8,8 @@
 * masu box (two flaps unfolded at once) and Miura-ori (the accordion pleat): changes on
   lines that share no interior vertex, which no one completion reaches; such a step
   grounds to several token actions, each a part of the step.
+* crane under flip_x: the petal fold's completion search order follows the CP's indexing,
+  and proving the best completion took more local assignments than the old cap.
 """
 
 from __future__ import annotations
@@ -86,6 +88,9 @@ def test_step_on_disconnected_lines_grounds_to_several_actions(name: str, settin
         ("pinwheel", PINWHEEL, "flip_x"),
         ("masu_box", {"wall": 0.25, "diagonals": True, "book": True, "unfold": True}, "rot90"),
         ("miura_ori", {"nx": 2, "ny": 3, "shear": 0.25}, "flip_diag"),
+        # the petal fold's completion needed more local assignments than the cap allowed
+        # under this symmetry's indexing (transport failed and direct grounding too)
+        ("crane", {"neck": 0.4, "tail": 0.42, "head": 0.11470097496349996}, "flip_x"),
     ],
 )
 def test_instances_verify(name: str, setting: dict, symmetry: str) -> None:
