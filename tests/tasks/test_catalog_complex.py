@@ -19,7 +19,7 @@ from fold_env.cp import CreasePattern, canonicalize, load
 from fold_env.cp.canonical import apply_symmetry
 from fold_env.sim.program import ProgramRun, run_line_program
 from fold_env.sim.state import FoldState
-from fold_env.tasks.build import TaskBuildError, build_instance, setting_key
+from fold_env.tasks.build import build_instance, setting_key
 from fold_env.tasks.catalog import crane, twist_tessellation
 from fold_env.tasks.symmetry import SYMMETRY_NAMES, transform_program
 from fold_env.tasks.types import Category
@@ -135,7 +135,7 @@ def test_single_classic_twist_has_the_reference_creases() -> None:
     assert sorted(set(folded.tolist()) - {"F"}) == ["M", "V"]
 
 
-@pytest.mark.xfail(raises=TaskBuildError, strict=False, reason="token compound ops pending")
+@pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(CATEGORIES))
 def test_build_instance_grounds_the_reference_setting(name: str) -> None:
     cat = CATEGORIES[name]

@@ -4,8 +4,8 @@ For each category: its metadata and setting counts; every setting at the identit
 valid in line mode with distinct final crease patterns; a sample of the other symmetries
 runs valid too (all of them under ``-m slow``); the reference settings reproduce the
 models.md crease patterns (bird base file, waterbomb/fish bases, square twist, Miura-ori
-rule); instances build (replay + grounding) where the program has no compound step, and
-the grounding of compound steps is an expected failure until token compound ops land.
+rule); instances build (replay + grounding to token actions, compound steps included);
+the fish, whose two rabbit ears do not ground yet, is a strict expected failure.
 """
 
 from __future__ import annotations
@@ -188,21 +188,21 @@ def test_masu_blank_keeps_its_walls_flat() -> None:
 
 
 # ----------------------------------------------------------------------------- build
+FISH_GROUNDING = (
+    "fish step 9 (both rabbit ears in one collapse) has no token grounding yet: the ears "
+    "join only through paper corners, where completion does not spread, and rabbit_ear from "
+    "an ear crease exhausts its search budget"
+)
+
+
 def _build_cases() -> list:  # type: ignore[type-arg]
     cases = []
     for name in MODULES:
         cat = category(name)
-        settings = cat.settings()
-        for k in (0, len(settings) - 1):
-            s = settings[k]
-            compound = any(step.op == "collapse" for step in cat.program(s))
+        for k in (0, len(cat.settings()) - 1):
             marks = (
-                [
-                    pytest.mark.xfail(
-                        raises=TaskBuildError, strict=False, reason="token compound ops pending"
-                    )
-                ]
-                if compound
+                [pytest.mark.xfail(raises=TaskBuildError, strict=True, reason=FISH_GROUNDING)]
+                if name == "fish"
                 else []
             )
             cases.append(pytest.param(name, k, marks=marks, id=f"{name}-{k}"))
@@ -214,6 +214,6 @@ def test_build_instance(name: str, k: int) -> None:
     cat = category(name)
     setting = cat.settings()[k]
     inst = build_instance(cat, setting, "rot90", sim=SIM)
-    assert inst.n_steps == len(inst.line_program) and inst.ood == cat.is_ood(setting)
+    assert inst.n_steps >= len(inst.line_program) and inst.ood == cat.is_ood(setting)
     run = run_line_program(inst.line_program, sim=SIM)
     assert cp_key(inst.cp) == cp_key(final_cp(run.final))

@@ -10,8 +10,7 @@
   sample of settings under a sample of symmetries runs valid (fast).
 * Distinct settings give distinct final crease patterns, also up to the 8 symmetries (an
   instance must not repeat another's sequence under a symmetry).
-* ``build_instance`` replays and grounds; programs with a ``collapse`` step cannot be
-  grounded until token compound ops exist (xfail on ``TaskBuildError`` only).
+* ``build_instance`` replays and grounds (token compound ops included).
 """
 
 from __future__ import annotations
@@ -30,7 +29,7 @@ from fold_env.cp import CreasePattern, canonicalize, load
 from fold_env.cp.canonical import apply_symmetry
 from fold_env.sim.program import run_line_program
 from fold_env.sim.verify import verify_state
-from fold_env.tasks.build import TaskBuildError, build_instance
+from fold_env.tasks.build import build_instance
 from fold_env.tasks.symmetry import SYMMETRY_NAMES, transform_program
 from fold_env.tasks.types import Category
 
@@ -54,10 +53,6 @@ MODULES = sorted(REFERENCE_SETTINGS)
 
 def category(module: str) -> Category:
     return importlib.import_module(f"fold_env.tasks.catalog.{module}").CATEGORY
-
-
-def uses_collapse(cat: Category) -> bool:
-    return any(s.op == "collapse" for s in cat.program(cat.settings()[0]))
 
 
 def crease_runs(cp: CreasePattern) -> set[tuple]:
@@ -196,20 +191,7 @@ def test_every_setting_is_valid_and_distinct(
 
 
 # ----------------------------------------------------------------------------- build
-@pytest.mark.parametrize(
-    "module",
-    [
-        pytest.param(
-            m,
-            marks=pytest.mark.xfail(
-                raises=TaskBuildError, strict=False, reason="token compound ops pending"
-            ),
-        )
-        if uses_collapse(category(m))
-        else m
-        for m in MODULES
-    ],
-)
+@pytest.mark.parametrize("module", MODULES)
 def test_build_instance_grounds_the_reference_setting(module: str) -> None:
     cat = category(module)
     setting = REFERENCE_SETTINGS[module][1]
