@@ -1,0 +1,157 @@
+"""OrigamiCode intermediate tier, third batch: tulip and sailboat.
+
+For each category: metadata and setting counts; every setting at the identity runs valid
+in line mode with distinct final crease patterns; a sample of the other symmetries runs
+valid too (all of them under ``-m slow``); the reference setting's folded outline is the
+model's; the reference instance builds (replay + grounding to token actions).
+"""
+
+from __future__ import annotations
+
+from importlib import import_module
+
+import numpy as np
+import pytest
+from shapely import Polygon, unary_union
+from shapely.affinity import scale, translate
+
+from fold_env.cp import CreasePattern, canonicalize
+from fold_env.sim.level0 import Level0Sim
+from fold_env.sim.program import ProgramRun, run_line_program
+from fold_env.sim.state import FoldState
+from fold_env.tasks.build import build_instance
+from fold_env.tasks.symmetry import SYMMETRY_NAMES, transform_program
+from fold_env.tasks.types import Category
+
+MODULES = ("tulip",)
+SIM = Level0Sim()
+
+
+def category(name: str) -> Category:
+    return import_module(f"fold_env.tasks.catalog.{name}").CATEGORY
+
+
+def run_valid(steps, label: str) -> ProgramRun:  # type: ignore[no-untyped-def]
+    run = run_line_program(steps, sim=SIM)
+    if not run.valid:
+        k = run.failed_step
+        r = run.results[k]
+        raise AssertionError(
+            f"{label}: step {k} ({steps[k].op} {steps[k].note}) {r.reason}: {r.info['attribution']}"
+        )
+    return run
+
+
+def final_cp(state: FoldState) -> CreasePattern:
+    return state.cp.replace(edges_assignment=state.z.tolist(), edges_foldAngle=state.alpha)
+
+
+def cp_key(cp: CreasePattern) -> tuple[bytes, bytes, tuple[str, ...]]:
+    c = canonicalize(cp)[0]
+    return (
+        np.round(c.vertices_coords, 7).tobytes(),
+        c.edges_vertices.tobytes(),
+        tuple(c.edges_assignment.tolist()),
+    )
+
+
+def silhouette(state: FoldState) -> Polygon:
+    """The folded model's outline in view coordinates: the union of the folded faces."""
+    cp = state.cp
+    polys = []
+    for f, cyc in enumerate(cp.faces_vertices):
+        xy = cp.vertices_coords[list(cyc)]
+        folded = (xy @ state.faces_matrix[f].T + state.faces_translation[f]) @ state.view.T
+        polys.append(Polygon(folded).buffer(1e-9))
+    return unary_union(polys).buffer(-1e-9)
+
+
+def same_outline(got: Polygon, want: Polygon) -> bool:
+    """Equal outlines up to a translation and a mirror (the view after turn-overs)."""
+    for cand in (want, scale(want, xfact=-1, origin=(0, 0))):
+        b0, b1 = got.bounds, cand.bounds
+        moved = translate(cand, b0[0] - b1[0], b0[1] - b1[1])
+        if got.symmetric_difference(moved).area < 1e-9:
+            return True
+    return False
+
+
+# ----------------------------------------------------------------------------- metadata
+@pytest.mark.parametrize("name", MODULES)
+def test_category_metadata(name: str) -> None:
+    cat = category(name)
+    assert cat.name == name and cat.tier == "intermediate" and cat.final == "flat"
+    assert cat.source.strip() and cat.ood_doc.strip()
+    settings = cat.settings()
+    assert 24 <= len(settings) <= 36, len(settings)
+    share = sum(cat.is_ood(s) for s in settings) / len(settings)
+    assert 0.15 <= share <= 0.25, share
+    for p in cat.params:  # every phrase belongs to a value of its parameter
+        assert set(p.words) <= set(p.all_values), p.name
+
+
+# ----------------------------------------------------------------------------- validity
+@pytest.mark.parametrize("name", MODULES)
+def test_every_setting_folds_to_a_distinct_crease_pattern(name: str) -> None:
+    cat = category(name)
+    keys: dict = {}
+    for s in cat.settings():
+        run = run_valid(cat.program(s), f"{name} {s}")
+        keys.setdefault(cp_key(final_cp(run.final)), []).append(s)
+    dupes = [v for v in keys.values() if len(v) > 1]
+    assert not dupes, dupes
+
+
+@pytest.mark.parametrize("name", MODULES)
+def test_sampled_symmetries_fold(name: str) -> None:
+    cat = category(name)
+    settings = cat.settings()
+    others = SYMMETRY_NAMES[1:]
+    # Spread over the settings and the symmetries: setting k gets symmetry k·3 mod 7.
+    for k in (0, len(settings) // 3, len(settings) // 2, len(settings) - 1):
+        g = others[(3 * k) % len(others)]
+        run_valid(transform_program(cat.program(settings[k]), g), f"{name} {settings[k]} {g}")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", MODULES)
+def test_every_setting_and_symmetry_folds(name: str) -> None:
+    cat = category(name)
+    for s in cat.settings():
+        prog = cat.program(s)
+        for g in SYMMETRY_NAMES[1:]:
+            run_valid(transform_program(prog, g), f"{name} {s} {g}")
+
+
+# ----------------------------------------------------------------------------- references
+def test_tulip_reference_folds_to_the_overlapped_hexagon() -> None:
+    """Corners to the top point make the ½ × ½ diamond; the side folds at x = c, 1 − c
+    (c = (½ + overlap + ¼)/2) cut it to a hexagon of width 1 − 2c with the sides' tips
+    passing the centre line; done at the back too, every layer lies inside it."""
+    cat = category("tulip")
+    setting = {"corner": 0.5, "overlap": 0.01, "back": True}
+    run = run_valid(cat.program(setting), "tulip")
+    c = (0.5 + 0.01 + 0.25) / 2
+    hexagon = Polygon([(0.5, 0), (1 - c, 0.5 - c), (1 - c, c), (0.5, 0.5), (c, c), (c, 0.5 - c)])
+    assert same_outline(silhouette(run.final), hexagon)
+    # Front only: the unfolded back layers still show the whole base triangle.
+    front = run_valid(cat.program({**setting, "back": False}), "tulip front").final
+    assert same_outline(silhouette(front), Polygon([(0, 0), (1, 0), (0.5, 0.5)]))
+
+
+# ----------------------------------------------------------------------------- build
+@pytest.mark.parametrize("name", MODULES)
+def test_reference_instance_builds(name: str) -> None:
+    cat = category(name)
+    setting = cat.settings()[0]
+    inst = build_instance(cat, setting, "rot90", sim=SIM)
+    assert inst.n_steps == len(inst.line_program) and inst.ood == cat.is_ood(setting)
+    run = run_line_program(inst.line_program, sim=SIM)
+    assert cp_key(inst.cp) == cp_key(final_cp(run.final))
+    # The token program replays to the same target from the unfolded start.
+    state = inst.start
+    for action in inst.actions:
+        res = SIM.step(inst.cp, state, action)
+        assert res.valid, (action, res.reason)
+        state = res.next_state
+    assert np.array_equal(state.z, inst.target.z)
