@@ -23,7 +23,7 @@ from fold_env.tasks.build import build_instance
 from fold_env.tasks.symmetry import SYMMETRY_NAMES, transform_program
 from fold_env.tasks.types import Category
 
-MODULES = ("tulip",)
+MODULES = ("tulip", "sailboat")
 SIM = Level0Sim()
 
 
@@ -137,6 +137,22 @@ def test_tulip_reference_folds_to_the_overlapped_hexagon() -> None:
     # Front only: the unfolded back layers still show the whole base triangle.
     front = run_valid(cat.program({**setting, "back": False}), "tulip front").final
     assert same_outline(silhouette(front), Polygon([(0, 0), (1, 0), (0.5, 0.5)]))
+
+
+def test_sailboat_hull_band_flares_past_the_sail() -> None:
+    """Before the last step (the rotation that stands the boat up) the full-sail boat is
+    the sail triangle x + y ≥ c (c = 1 + h·√2) with the band — the strip 1 ≤ x + y ≤ c
+    reflected across x + y = c — on it, its ends sticking out past the sides x = 1, y = 1."""
+    cat = category("sailboat")
+    h = 0.09
+    run = run_valid(cat.program({"hull": h, "sail": "full", "ends": "flared"}), "sailboat")
+    c = 1 + h * np.sqrt(2)
+    sail = Polygon([(c - 1, 1), (1, 1), (1, c - 1)])
+    band = Polygon([(c - 1, 1), (1, c - 1), (c, c - 1), (c - 1, c)])
+    assert same_outline(silhouette(run.states[-2]), unary_union([sail, band]))
+    # The last step only turns the view: a quarter turn's half, 45°.
+    assert run.final.psi != run.states[-2].psi
+    assert np.array_equal(run.final.z, run.states[-2].z)
 
 
 # ----------------------------------------------------------------------------- build
