@@ -37,6 +37,8 @@ CATEGORY_MODULES: tuple[str, ...] = (
     "miura_ori",
     "box_pleat_relief",
     "lily",
+    "tulip",
+    "sailboat",
     # complex
     "crane",
     "twist_tessellation",
