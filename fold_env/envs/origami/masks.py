@@ -1,0 +1,267 @@
+"""Action masks: the exact joint mask, computed by the simulator, and its factorization.
+
+**Canonical actions.** A token action has slots its op does not use (``stop`` has no edge,
+``unfold`` no angle); :meth:`FoldAction.from_vector` ignores them, so many integer vectors
+name the same action. The joint mask marks only the *canonical* vector of each distinct
+action (unused slots = 0), so a policy sampling from the joint mask gives each distinct
+action one index (otherwise ``stop`` would own ``e_max · 32`` indices). The env still
+accepts the other vectors (they decode to the same action).
+
+**Exact.** An entry is True iff :meth:`Level0Sim.step` accepts that action in that state;
+the mask is computed by running the simulator, never by a separate rule. To make it
+affordable:
+
+* only the distinct canonical actions are evaluated (above);
+* cheap rejections first, by the meaning of two reason codes: an outline edge is never a
+  seed crease (``edge_not_crease``), and an op (at an angle) the simulator answers
+  ``unsupported`` once ("not available in this simulator version") is unavailable for
+  every seed;
+* actions that are *provably identical* are evaluated once. A flat ``valley`` /
+  ``mountain`` / ``precrease`` is :func:`~fold_env.sim.linefold.fold_along_line` of (fold
+  line, swing direction, moving set), and its steps 1-3
+  (:func:`~fold_env.sim.linefold.select_moving`, cheap) give the moving set: seeds on the
+  same folded line whose moving sets agree (``all`` and ``flap`` often do) fold the same,
+  and a precrease of a flat seed is valid iff the valley it mirrors is; steps 1-3 that
+  already refuse answer without the layer solver. Lines are compared after normalizing
+  their sign, to 1e-11 of the CP's scale (far below the simulator's own 1e-9 on-line
+  tolerance); ``tests/envs/test_masks.py`` checks every mask against brute force;
+* masks are cached per (state without its step counter, op vocabulary) in a process-wide
+  LRU, as a short list of valid indices: episodes revisit states (every reset starts from
+  the same unfolded sheet), and the step counter does not enter the simulator's decision.
+
+**Factorized** (:func:`factorize`): MaskablePPO's ``MultiDiscrete`` masks are one mask per
+dimension, concatenated. Dimension k's mask is the projection of the joint mask over the
+ops that *use* slot k (``stop``'s placeholder 0 would otherwise unmask every edge); a
+dimension no valid action uses gets index 0 (masks must never be all False). Any vector
+drawn from the factorized mask may still be jointly invalid: the env answers it as an
+invalid no-op with a penalty.
+"""
+
+from __future__ import annotations
+
+import weakref
+from collections import OrderedDict
+from functools import lru_cache
+
+import numpy as np
+
+from ...cp.pattern import CreasePattern
+from ...sim.actions import ANGLE_BINS, OPS, ROTATE_BINS, FoldAction, Op, Scope, Side, uses_slots
+from ...sim.level0 import Level0Sim
+from ...sim.linefold import LineFoldOutcome, line_through, select_moving, side_of_faces
+from ...sim.reasons import Reason
+from ...sim.state import FoldState
+from .specs import SpaceSpec
+
+__all__ = [
+    "ActionTable",
+    "MaskComputer",
+    "action_table",
+    "factorize",
+]
+
+#: Line ops whose flat result depends only on the fold line, the swing and the moving set.
+_LINE_GROUP_OPS = (Op.VALLEY, Op.MOUNTAIN, Op.PRECREASE)
+#: Relative grid of the line keys used to group seeds on one folded line.
+_LINE_KEY_RTOL = 1e-11
+
+
+class ActionTable:
+    """Every distinct canonical action of an op vocabulary on ``n_edges`` edge slots.
+
+    ``vectors[k]`` is the k-th action's ``[op, edge, side, scope, angle]`` (op as an index
+    into ``ops``); ``flat[k]`` its index in the joint mask of shape ``joint_shape``.
+    """
+
+    def __init__(self, ops: tuple[Op, ...], n_edges: int, n_angles: int) -> None:
+        rows = []
+        for o, op in enumerate(ops):
+            ue, us, uc, ua = uses_slots(op)
+            n_ang = (len(ROTATE_BINS) if op is Op.ROTATE else len(ANGLE_BINS)) if ua else 1
+            for e in range(n_edges if ue else 1):
+                for s in range(2 if us else 1):
+                    for c in range(2 if uc else 1):
+                        for a in range(n_ang):
+                            rows.append((o, e, s, c, a))
+        self.ops = ops
+        self.n_edges = n_edges
+        self.vectors = np.array(rows, dtype=np.int64).reshape(-1, 5)
+        self.vectors.setflags(write=False)
+        self.joint_shape = (len(ops), n_edges, 2, 2, n_angles)
+        self.flat = np.ravel_multi_index(self.vectors.T, self.joint_shape)
+        self.flat.setflags(write=False)
+        self.uses_edge = np.array([uses_slots(ops[o])[0] for o in self.vectors[:, 0]])
+
+    def __len__(self) -> int:
+        return len(self.vectors)
+
+    def action(self, k: int) -> FoldAction:
+        """The k-th action as a :class:`FoldAction` (edge not checked against a CP)."""
+        o, e, s, c, a = (int(x) for x in self.vectors[k])
+        return FoldAction.from_vector([OPS.index(self.ops[o]), e, s, c, a])
+
+
+@lru_cache(maxsize=64)
+def action_table(ops: tuple[Op, ...], n_edges: int, n_angles: int = len(ANGLE_BINS)) -> ActionTable:
+    """The (cached) :class:`ActionTable` of a vocabulary and edge count."""
+    return ActionTable(ops, n_edges, n_angles)
+
+
+#: Per CP: the FoldAction of every row of its action table (parsing costs more than a
+#: cheap rejection, so it is done once per CP and vocabulary).
+_ACTIONS: weakref.WeakKeyDictionary[CreasePattern, dict] = weakref.WeakKeyDictionary()
+
+
+def _cp_actions(cp: CreasePattern, table: ActionTable) -> list[FoldAction]:
+    per_cp = _ACTIONS.setdefault(cp, {})
+    got = per_cp.get(table.ops)
+    if got is None:
+        got = per_cp[table.ops] = [table.action(k) for k in range(len(table))]
+    return got
+
+
+class MaskComputer:
+    """Computes joint masks for one op vocabulary with one simulator (see module doc)."""
+
+    #: Entries of the process-wide cache (each a small array of valid action indices).
+    CACHE_SIZE = 50_000
+    _cache: OrderedDict[tuple, np.ndarray] = OrderedDict()
+
+    def __init__(self, spec: SpaceSpec, sim: Level0Sim, *, dedupe: bool = True) -> None:
+        self.spec = spec
+        self.sim = sim
+        self.dedupe = dedupe
+        self.stats = {"sim_calls": 0, "deduped": 0, "cache_hits": 0, "computed": 0}
+
+    # ------------------------------------------------------------------ public
+    def valid_rows(self, cp: CreasePattern, state: FoldState) -> np.ndarray:
+        """Indices into ``action_table(ops, cp.n_edges)`` of the valid actions."""
+        key = (_state_key(state), self.spec.ops, self.dedupe, self.sim.verify)
+        got = self._cache.get(key)
+        if got is not None:
+            self._cache.move_to_end(key)
+            self.stats["cache_hits"] += 1
+            return got
+        got = self._compute(cp, state)
+        got.setflags(write=False)
+        self._cache[key] = got
+        if len(self._cache) > self.CACHE_SIZE:
+            self._cache.popitem(last=False)
+        return got
+
+    def joint(self, cp: CreasePattern, state: FoldState) -> np.ndarray:
+        """The exact joint mask, shape ``spec.joint_shape`` (bool, a fresh array)."""
+        table = action_table(self.spec.ops, cp.n_edges, self.spec.n_angles)
+        out = np.zeros(self.spec.joint_shape, dtype=bool)
+        v = table.vectors[self.valid_rows(cp, state)]
+        out[v[:, 0], v[:, 1], v[:, 2], v[:, 3], v[:, 4]] = True
+        return out
+
+    # ------------------------------------------------------------------ work
+    def _compute(self, cp: CreasePattern, state: FoldState) -> np.ndarray:
+        self.stats["computed"] += 1
+        table = action_table(self.spec.ops, cp.n_edges, self.spec.n_angles)
+        actions = _cp_actions(cp, table)
+        creases = ~(np.asarray(cp.edges_is_boundary) | (cp.edges_assignment == "B"))
+        groups: dict[tuple, bool] = {}
+        lines: dict[int, tuple] = {}
+        sides: dict[tuple, np.ndarray] = {}
+        unsupported: dict[tuple, bool] = {}
+        valid = np.zeros(len(table), dtype=bool)
+        for k, act in enumerate(actions):
+            gkey = None
+            if self.dedupe:
+                uses_edge = act.edge is not None
+                if uses_edge and not creases[act.edge]:
+                    # The paper's outline is never a seed crease (edge_not_crease).
+                    continue
+                if unsupported.get((act.op, act.angle)):
+                    # The simulator does not offer this op (at this angle) at all.
+                    continue
+                if act.op in _LINE_GROUP_OPS and act.angle == 180.0:
+                    if act.op is Op.PRECREASE and state.alpha[act.edge] != 0.0:
+                        gkey = None  # the simulator's own precondition answers (cheaply)
+                    else:
+                        gkey = self._group_key(cp, state, act, lines, sides)
+                        if gkey[0] == "rejected":
+                            self.stats["deduped"] += 1
+                            continue
+                        hit = groups.get(gkey)
+                        if hit is not None:
+                            valid[k] = hit
+                            self.stats["deduped"] += 1
+                            continue
+            res = self.sim.step(cp, state, act)
+            self.stats["sim_calls"] += 1
+            valid[k] = res.valid
+            if gkey is not None:
+                groups[gkey] = res.valid
+            if self.dedupe and res.reason is Reason.UNSUPPORTED:
+                unsupported[(act.op, act.angle)] = True
+        return np.flatnonzero(valid).astype(np.int32)
+
+    def _group_key(
+        self,
+        cp: CreasePattern,
+        state: FoldState,
+        act: FoldAction,
+        lines: dict[int, tuple],
+        sides: dict[tuple, np.ndarray],
+    ) -> tuple:
+        """The fold a flat-state valley / mountain / precrease performs: (towards, line,
+        moving faces), or ``("rejected",)`` when steps 1-3 already refuse it."""
+        e = int(act.edge)  # type: ignore[arg-type]
+        line = lines.get(e)
+        if line is None:
+            u, v = cp.edges_vertices[e]
+            vf = state.vertices_folded
+            n, d = line_through(vf[u], vf[v])
+            if n[0] < -1e-12 or (abs(n[0]) <= 1e-12 and n[1] < 0):
+                n, d = -n, -d
+            q = _LINE_KEY_RTOL * cp.scale
+            lkey = (round(n[0] / _LINE_KEY_RTOL), round(n[1] / _LINE_KEY_RTOL), round(d / q))
+            line = lines[e] = (lkey, n, d)
+        lkey, n, d = line
+        side_now = sides.get(lkey)
+        if side_now is None:
+            side_now = sides[lkey] = side_of_faces(state, n, d)[0]
+        seed = int(cp.edges_faces[e, 0 if act.side is Side.LEFT else 1])
+        viewer = -1 if state.flipped else 1
+        towards = -viewer if act.op is Op.MOUNTAIN else viewer
+        scope = "flap" if act.scope is Scope.FLAP else "all"
+        selected = select_moving(
+            state,
+            n,
+            d,
+            moving_side=int(side_now[seed]),
+            scope=scope,
+            seed_face=seed,
+            towards=towards,
+        )
+        if isinstance(selected, LineFoldOutcome):
+            return ("rejected",)
+        moving, _hinges = selected
+        return ("fold", towards, lkey, np.packbits(moving).tobytes())
+
+
+def _state_key(state: FoldState) -> bytes:
+    """The state's canonical key without its step counter (the simulator ignores t)."""
+    return state.key if state.t == 0 else state.evolve(t=0).key
+
+
+def factorize(joint: np.ndarray, ops: tuple[Op, ...]) -> np.ndarray:
+    """MaskablePPO's concatenated per-dimension mask from a canonical joint mask."""
+    n_ops = joint.shape[0]
+    parts = [joint.reshape(n_ops, -1).any(axis=1)]
+    for slot in range(4):
+        users = [o for o, op in enumerate(ops) if uses_slots(op)[slot]]
+        axes = tuple(i for i in range(1, 5) if i != slot + 1)
+        if users:
+            m = joint[users].any(axis=0).any(axis=tuple(a - 1 for a in axes))
+        else:
+            m = np.zeros(joint.shape[slot + 1], dtype=bool)
+        if not m.any():
+            m = m.copy()
+            m[0] = True
+        parts.append(m)
+    return np.concatenate(parts)

@@ -1,0 +1,154 @@
+"""State → observation: the padded Dict view and the native graph view.
+
+Both are built from the same per-CP constant features (paper positions, lengths, labels:
+computed once per CP and cached) and per-state features (angles, crease memory, folded
+positions). Every call returns freshly allocated arrays: Gymnasium 1.4's checker rejects
+observations that share memory with earlier ones, and callers may keep them.
+"""
+
+from __future__ import annotations
+
+import weakref
+
+import numpy as np
+from gymnasium.spaces import GraphInstance
+
+from ...cp.pattern import CreasePattern
+from ...sim.state import FoldState
+from .specs import EDGE_FEATURES, FEATURE_BOUND, NODE_FEATURES, Z_CLASSES, SpaceSpec
+from .types import EnvTask
+
+__all__ = ["graph_observation", "node_edge_features", "padded_observation"]
+
+_N_E = len(EDGE_FEATURES)
+_Z_INDEX = {c: i for i, c in enumerate(Z_CLASSES)}
+
+#: Per CP: (paper node features, constant edge features, edge_index); CP-only data.
+_CP_CACHE: weakref.WeakKeyDictionary[CreasePattern, tuple] = weakref.WeakKeyDictionary()
+
+
+def _one_hot(labels: np.ndarray) -> np.ndarray:
+    idx = np.array([_Z_INDEX.get(str(z), _Z_INDEX["U"]) for z in labels], dtype=np.int64)
+    out = np.zeros((len(labels), len(Z_CLASSES)), dtype=np.float32)
+    out[np.arange(len(labels)), idx] = 1.0
+    return out
+
+
+def _cp_constants(cp: CreasePattern) -> tuple[np.ndarray, np.ndarray, float]:
+    got = _CP_CACHE.get(cp)
+    if got is None:
+        xy = np.asarray(cp.vertices_coords, dtype=float)[:, :2]
+        lo, hi = xy.min(axis=0), xy.max(axis=0)
+        diam = float(np.hypot(*(hi - lo))) or 1.0
+        nodes = np.zeros((cp.n_vertices, len(NODE_FEATURES)), dtype=np.float32)
+        nodes[:, 0:2] = (xy - (lo + hi) / 2) / diam
+        nodes[:, 4] = np.asarray(cp.vertices_is_boundary, dtype=np.float32)
+        edges = np.zeros((cp.n_edges, _N_E), dtype=np.float32)
+        z0 = np.where(np.asarray(cp.edges_is_boundary), "B", cp.edges_assignment)
+        edges[:, 7:12] = _one_hot(z0)
+        length = np.asarray(cp.edges_length, dtype=float)
+        edges[:, 12] = length / diam
+        vec = np.asarray(cp.edges_vector, dtype=float)[:, :2]
+        edges[:, 13:15] = vec / np.maximum(length, 1e-300)[:, None]
+        for a in (nodes, edges):
+            a.setflags(write=False)
+        got = (nodes, edges, diam)
+        _CP_CACHE[cp] = got
+    return got
+
+
+def node_edge_features(
+    task: EnvTask, state: FoldState, spec: SpaceSpec
+) -> tuple[np.ndarray, np.ndarray]:
+    """Unpadded ``(node_feats (V, F_N), edge_feats (E, F_E))`` of a state, fresh arrays."""
+    cp = task.cp
+    nodes_c, edges_c, diam = _cp_constants(cp)
+    nodes = nodes_c.copy()
+    fv = np.asarray(state.vertices_view, dtype=float)
+    lo, hi = fv.min(axis=0), fv.max(axis=0)
+    nodes[:, 2:4] = np.clip((fv - (lo + hi) / 2) / diam, -FEATURE_BOUND, FEATURE_BOUND)
+    edges = np.zeros((cp.n_edges, len(spec.edge_feature_names)), dtype=np.float32)
+    edges[:, :_N_E] = edges_c
+    edges[:, 0] = state.alpha / 180.0
+    edges[:, 1] = state.rho
+    edges[:, 2:7] = _one_hot(state.z)
+    ev = cp.edges_vertices
+    fvec = fv[ev[:, 1]] - fv[ev[:, 0]]
+    flen = np.hypot(fvec[:, 0], fvec[:, 1])
+    edges[:, 15:17] = fvec / np.maximum(flen, 1e-300)[:, None]
+    if spec.goal_conditioned:
+        edges[:, _N_E] = task.target_alpha / 180.0
+    return nodes, edges
+
+
+def global_features(
+    task: EnvTask, state: FoldState, spec: SpaceSpec, elapsed: int, t_max: int | None
+) -> np.ndarray:
+    """ψ, b, the env's step count t / T (clipped to 1), and the CP's size over the caps."""
+    a = np.pi / 4 * state.psi
+    t_frac = min(elapsed / t_max, 1.0) if t_max else 0.0
+    return np.array(
+        [
+            np.cos(a),
+            np.sin(a),
+            float(state.flipped),
+            t_frac,
+            task.cp.n_vertices / spec.n_max,
+            task.cp.n_edges / spec.e_max,
+        ],
+        dtype=np.float32,
+    )
+
+
+def padded_observation(
+    task: EnvTask,
+    state: FoldState,
+    spec: SpaceSpec,
+    action_mask: np.ndarray,
+    elapsed: int,
+    t_max: int | None,
+) -> dict[str, np.ndarray]:
+    """The ``Origami-v0`` observation (a flat Dict padded to the caps)."""
+    cp = task.cp
+    n_v, n_e = cp.n_vertices, cp.n_edges
+    nodes, edges = node_edge_features(task, state, spec)
+    node_feats = np.zeros((spec.n_max, nodes.shape[1]), dtype=np.float32)
+    node_feats[:n_v] = nodes
+    edge_feats = np.zeros((spec.e_max, edges.shape[1]), dtype=np.float32)
+    edge_feats[:n_e] = edges
+    edge_index = np.zeros((spec.e_max, 2), dtype=np.int64)
+    edge_index[:n_e] = cp.edges_vertices
+    node_mask = np.zeros(spec.n_max, dtype=np.int8)
+    node_mask[:n_v] = 1
+    edge_mask = np.zeros(spec.e_max, dtype=np.int8)
+    edge_mask[:n_e] = 1
+    return {
+        "node_feats": node_feats,
+        "edge_feats": edge_feats,
+        "edge_index": edge_index,
+        "node_mask": node_mask,
+        "edge_mask": edge_mask,
+        "global": global_features(task, state, spec, elapsed, t_max),
+        "goal_tokens": np.array(task.goal_tokens, dtype=np.int64),
+        "action_mask": np.asarray(action_mask, dtype=np.int8).copy(),
+    }
+
+
+def graph_observation(
+    task: EnvTask,
+    state: FoldState,
+    spec: SpaceSpec,
+    action_mask: np.ndarray,
+    elapsed: int,
+    t_max: int | None,
+) -> dict[str, object]:
+    """The ``OrigamiGraph-v0`` observation: a GraphInstance plus global, goal and mask."""
+    nodes, edges = node_edge_features(task, state, spec)
+    return {
+        "graph": GraphInstance(
+            nodes=nodes, edges=edges, edge_links=np.array(task.cp.edges_vertices, dtype=np.int64)
+        ),
+        "global": global_features(task, state, spec, elapsed, t_max),
+        "goal_tokens": np.array(task.goal_tokens, dtype=np.int64),
+        "action_mask": np.asarray(action_mask, dtype=np.int8).copy(),
+    }
