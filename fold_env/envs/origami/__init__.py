@@ -18,7 +18,7 @@ from .specs import CapExceededError, SpaceSpec
 from .types import EnvTask
 from .wrappers import (
     GraphToPadded,
-    JointActionSpaceTooLarge,
+    JointActionSpaceTooLargeError,
     JointDiscreteActions,
     JsonActions,
     PaddedToGraph,
@@ -30,7 +30,7 @@ __all__ = [
     "EnvSnapshot",
     "EnvTask",
     "GraphToPadded",
-    "JointActionSpaceTooLarge",
+    "JointActionSpaceTooLargeError",
     "JointDiscreteActions",
     "JsonActions",
     "OrigamiEnv",

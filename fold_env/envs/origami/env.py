@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 import os
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
@@ -103,7 +103,7 @@ class OrigamiEnv(gym.Env):
 
     ``reason``, ``valid``, ``attribution`` (vertices, edges, faces, message),
     ``affected_mask`` (bool per padded edge: the creases whose state changed),
-    ``goal_distance``, ``success`` / ``is_success``, ``instance``, ``action`` (JSON form),
+    ``goal_distance``, ``success`` / ``is_success``, ``instance``, ``action`` (JSON text),
     ``action_mask`` (int8 copy of the factorized mask).
 
     ## Arguments
@@ -123,7 +123,7 @@ class OrigamiEnv(gym.Env):
       inside/outside reverse, turn_over, rotate, stop; compound ops answer ``unsupported``).
     """
 
-    metadata = {"render_modes": ["rgb_array", "ansi"], "render_fps": 4}
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array", "ansi"], "render_fps": 4}
 
     def __init__(
         self,
@@ -389,7 +389,9 @@ class OrigamiEnv(gym.Env):
             "success": False,
             "is_success": False,
             "instance": task.id,
-            "action": None if act is None else act.to_dict(),
+            # a JSON string, not a dict: vector envs batch info dicts key by key, and the
+            # slots' None / int values would not batch
+            "action": "" if act is None else act.to_json(),
         }
         if self.mask_in_obs:
             info["action_mask"] = mask.astype(np.int8)
@@ -408,7 +410,7 @@ class OrigamiEnv(gym.Env):
             f"  {'turned over' if state.flipped else 'front up'}",
             f"last action: {'-' if act is None else json.dumps(act)}  reason: {self._last.get('reason')}",
             f"goal distance: {self._distance:.3f}  "
-            f"({int(round(self._distance * int(creases.sum())))} of {int(creases.sum())} creases wrong)",
+            f"({round(self._distance * int(creases.sum()))} of {int(creases.sum())} creases wrong)",
             f"creases: {folded} folded  " + " ".join(f"{k}={v}" for k, v in counts.items()),
             "alpha: " + "".join({"V": "v", "M": "m", "F": "-", "U": ".", "B": ""}[c] for c in z),
         ]

@@ -25,7 +25,7 @@ import numpy as np
 from ...cp.io import load
 from ...cp.pattern import CreasePattern, default_fold_angle
 from ...sim.state import FoldState
-from ...tasks import SPLITS, TIERS, all_categories, get_instance, list_instances
+from ...tasks import SPLITS, TIERS, all_categories, get_category, get_instance, list_instances
 from ...tasks.suite import parse_instance_id
 from .specs import SpaceSpec
 from .types import EnvTask
@@ -87,6 +87,8 @@ class TaskGenerator:
         if tier is not None and tier not in TIERS:
             raise TaskSelectionError(f"unknown tier {tier!r}; expected one of {TIERS}")
         try:
+            if category is not None:
+                get_category(category)  # KeyError naming the known categories
             ids = list_instances(split=split, category=category, tier=tier)
         except KeyError as exc:
             raise TaskSelectionError(str(exc.args[0])) from None

@@ -42,6 +42,7 @@ from __future__ import annotations
 import weakref
 from collections import OrderedDict
 from functools import lru_cache
+from typing import ClassVar
 
 import numpy as np
 
@@ -125,7 +126,7 @@ class MaskComputer:
 
     #: Entries of the process-wide cache (each a small array of valid action indices).
     CACHE_SIZE = 50_000
-    _cache: OrderedDict[tuple, np.ndarray] = OrderedDict()
+    _cache: ClassVar[OrderedDict[tuple, np.ndarray]] = OrderedDict()
 
     def __init__(self, spec: SpaceSpec, sim: Level0Sim, *, dedupe: bool = True) -> None:
         self.spec = spec

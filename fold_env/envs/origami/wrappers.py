@@ -4,7 +4,7 @@
   actions (``K`` = every (op, edge slot, side, scope, angle) an op uses; see
   :mod:`.masks`), and ``action_masks()`` = the exact joint mask. MaskablePPO then masks
   exactly instead of per dimension. Its rollout buffer stores one float32 per action per
-  step, so the wrapper refuses sizes whose masks would not fit (:class:`JointActionSpaceTooLarge`).
+  step, so the wrapper refuses sizes whose masks would not fit (:class:`JointActionSpaceTooLargeError`).
 * :class:`JsonActions` — actions are JSON strings (``spaces.Text``), as a language model
   writes them; bad JSON is an invalid no-op, never an exception.
 * :class:`GraphToPadded` / :class:`PaddedToGraph` — convert between the two observation
@@ -27,7 +27,7 @@ from .specs import SpaceSpec
 
 __all__ = [
     "GraphToPadded",
-    "JointActionSpaceTooLarge",
+    "JointActionSpaceTooLargeError",
     "JointDiscreteActions",
     "JsonActions",
     "PaddedToGraph",
@@ -36,7 +36,7 @@ __all__ = [
 ]
 
 
-class JointActionSpaceTooLarge(ValueError):
+class JointActionSpaceTooLargeError(ValueError):
     """The joint action space is too large for a rollout buffer of masks in memory."""
 
 
@@ -70,7 +70,7 @@ class JointDiscreteActions(gym.Wrapper):
         need = 4 * k * int(rollout_size)
         limit = _memory_bytes() // 4 if max_mask_bytes is None else int(max_mask_bytes)
         if need > limit:
-            raise JointActionSpaceTooLarge(
+            raise JointActionSpaceTooLargeError(
                 f"a joint action space of {k} actions (ops={len(spec.ops)}, e_max={spec.e_max}) "
                 f"needs {need / 2**20:.0f} MiB of float32 masks per rollout of {rollout_size} "
                 f"steps, more than the {limit / 2**20:.0f} MiB allowed: lower e_max, restrict "
