@@ -47,7 +47,7 @@ def _memory_bytes() -> int:
         return 8 * 1024**3
 
 
-class JointDiscreteActions(gym.Wrapper):
+class JointDiscreteActions(gym.Wrapper, gym.utils.RecordConstructorArgs):
     """One ``Discrete`` action per distinct canonical token action, with the exact mask.
 
     ``rollout_size`` is the number of transitions one rollout keeps (SB3: ``n_steps ·
@@ -63,7 +63,10 @@ class JointDiscreteActions(gym.Wrapper):
         rollout_size: int = 2048,
         max_mask_bytes: int | None = None,
     ) -> None:
-        super().__init__(env)
+        gym.utils.RecordConstructorArgs.__init__(
+            self, rollout_size=rollout_size, max_mask_bytes=max_mask_bytes
+        )
+        gym.Wrapper.__init__(self, env)
         spec: SpaceSpec = env.unwrapped.space_spec
         self.table = action_table(spec.ops, spec.e_max, spec.n_angles)
         k = len(self.table)
@@ -115,11 +118,12 @@ class JointDiscreteActions(gym.Wrapper):
 JSON_CHARSET = string.ascii_letters + string.digits + ' {}[]":,.-_+'
 
 
-class JsonActions(gym.Wrapper):
+class JsonActions(gym.Wrapper, gym.utils.RecordConstructorArgs):
     """Actions are JSON strings: ``'{"op": "valley", "edge": 3, ...}'`` (``env.step_json``)."""
 
     def __init__(self, env: gym.Env, *, max_length: int = 256) -> None:
-        super().__init__(env)
+        gym.utils.RecordConstructorArgs.__init__(self, max_length=max_length)
+        gym.Wrapper.__init__(self, env)
         self.action_space = spaces.Text(max_length=max_length, charset=JSON_CHARSET)
 
     def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
@@ -171,11 +175,12 @@ def padded_to_graph(obs: dict[str, Any]) -> dict[str, Any]:
     }
 
 
-class GraphToPadded(gym.ObservationWrapper):
+class GraphToPadded(gym.ObservationWrapper, gym.utils.RecordConstructorArgs):
     """Turn an ``OrigamiGraph-v0`` env into the padded view (for SB3)."""
 
     def __init__(self, env: gym.Env) -> None:
-        super().__init__(env)
+        gym.utils.RecordConstructorArgs.__init__(self)
+        gym.ObservationWrapper.__init__(self, env)
         self._spec: SpaceSpec = env.unwrapped.space_spec
         self.observation_space = self._spec.padded_space()
 
@@ -183,11 +188,12 @@ class GraphToPadded(gym.ObservationWrapper):
         return graph_to_padded(observation, self._spec)
 
 
-class PaddedToGraph(gym.ObservationWrapper):
+class PaddedToGraph(gym.ObservationWrapper, gym.utils.RecordConstructorArgs):
     """Turn an ``Origami-v0`` env into the graph view (for GNN code)."""
 
     def __init__(self, env: gym.Env) -> None:
-        super().__init__(env)
+        gym.utils.RecordConstructorArgs.__init__(self)
+        gym.ObservationWrapper.__init__(self, env)
         self.observation_space = env.unwrapped.space_spec.graph_space()
 
     def observation(self, observation: dict[str, Any]) -> dict[str, Any]:
