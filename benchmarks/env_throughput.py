@@ -1,0 +1,188 @@
+"""Throughput of ``Origami-v0``: env steps per second, single and vectorized, and mask cost.
+
+Rows (median over ``--repeat`` runs, one process, on whatever cores the machine has):
+
+* ``single, expert replay`` — the instance's reference program and ``stop``, again and
+  again: every step a valid fold; observations without masks (``mask_in_obs=False``);
+* ``single, random unmasked`` — uniform random ``MultiDiscrete`` actions (mostly invalid
+  no-ops), no masks;
+* ``single, random valid (exact masks)`` — a uniform choice among the exact valid actions
+  of each state, masks in the observation (the masks' process-wide cache is warm after the
+  first visit of a state; the cold cost is the next rows);
+* ``sync x N`` — the same two random policies in a ``SyncVectorEnv`` of ``--n-envs`` envs
+  (env-steps/s, summed over envs);
+* ``joint mask, cold`` / ``warm`` — one ``joint_action_mask()`` on the expert's states with
+  the cache cleared / filled (ms per state).
+
+    python benchmarks/env_throughput.py [--task ID|CATEGORY] [--steps 400] [--n-envs 8]
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+import gymnasium as gym  # noqa: E402
+
+import fold_env  # noqa: E402,F401
+from fold_env.envs.origami.masks import MaskComputer  # noqa: E402
+from fold_env.tasks import get_instance, list_instances  # noqa: E402
+
+
+def pick_instance(task: str | None) -> str:
+    if task is None:
+        return list_instances(category="dog_face", split="train")[0]
+    if "/" in task:
+        return task
+    return list_instances(category=task, split="train")[0]
+
+
+def make(instance: str, **kw):
+    return gym.make("Origami-v0", instance=instance, max_episode_steps=32, **kw)
+
+
+def rate(fn, steps: int, repeat: int) -> float:
+    out = []
+    for _ in range(repeat):
+        t = time.perf_counter()
+        n = fn(steps)
+        out.append(n / (time.perf_counter() - t))
+    return statistics.median(out)
+
+
+def expert_replay(instance: str):
+    env = make(instance, mask_in_obs=False)
+    env.reset(seed=0)
+    base = env.unwrapped
+    vecs = [base.encode_action(a) for a in base.task.expert_actions]
+
+    def run(steps: int) -> int:
+        env.reset(seed=0)
+        k = 0
+        for _ in range(steps):
+            _, _, term, trunc, _ = env.step(vecs[k])
+            k += 1
+            if term or trunc:
+                env.reset()
+                k = 0
+        return steps
+
+    return run
+
+
+def random_unmasked(instance: str):
+    env = make(instance, mask_in_obs=False)
+    env.reset(seed=0)
+    env.action_space.seed(0)
+
+    def run(steps: int) -> int:
+        for _ in range(steps):
+            _, _, term, trunc, _ = env.step(env.action_space.sample())
+            if term or trunc:
+                env.reset()
+        return steps
+
+    return run
+
+
+def random_valid(instance: str):
+    env = make(instance)
+    env.reset(seed=0)
+    base = env.unwrapped
+    rng = np.random.default_rng(0)
+
+    def run(steps: int) -> int:
+        for _ in range(steps):
+            acts = base.valid_actions()
+            a = acts[int(rng.integers(len(acts)))]
+            _, _, term, trunc, _ = env.step(base.encode_action(a))
+            if term or trunc:
+                env.reset()
+        return steps
+
+    return run
+
+
+def vector(instance: str, n_envs: int, valid: bool):
+    fns = [lambda: make(instance, mask_in_obs=valid)] * n_envs
+    vec = gym.vector.SyncVectorEnv(fns)
+    vec.reset(seed=0)
+    vec.action_space.seed(0)
+    rng = np.random.default_rng(0)
+
+    def run(steps: int) -> int:
+        n = max(1, steps // n_envs)
+        for _ in range(n):
+            if valid:
+                acts = []
+                for env in vec.envs:
+                    base = env.unwrapped
+                    va = base.valid_actions()
+                    acts.append(base.encode_action(va[int(rng.integers(len(va)))]))
+                action = np.stack(acts)
+            else:
+                action = vec.action_space.sample()
+            vec.step(action)
+        return n * n_envs
+
+    return run
+
+
+def mask_ms(instance: str, repeat: int) -> tuple[float, float]:
+    env = make(instance, mask_in_obs=False)
+    env.reset(seed=0)
+    base = env.unwrapped
+    states = list(get_instance(instance).states)
+    cold, warm = [], []
+    for _ in range(repeat):
+        MaskComputer._cache.clear()
+        for s in states:
+            base.set_state(s)
+            t = time.perf_counter()
+            base.joint_action_mask()
+            cold.append(time.perf_counter() - t)
+            t = time.perf_counter()
+            base.joint_action_mask()
+            warm.append(time.perf_counter() - t)
+    return statistics.median(cold) * 1e3, statistics.median(warm) * 1e3
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--task", default=None, help="instance id or category (default: dog face)")
+    ap.add_argument("--steps", type=int, default=400)
+    ap.add_argument("--n-envs", type=int, default=8)
+    ap.add_argument("--repeat", type=int, default=3)
+    args = ap.parse_args()
+    inst = pick_instance(args.task)
+    n = args.n_envs
+    rows = [
+        ("single, expert replay", rate(expert_replay(inst), args.steps, args.repeat)),
+        ("single, random unmasked", rate(random_unmasked(inst), args.steps, args.repeat)),
+        ("single, random valid (exact masks)", rate(random_valid(inst), args.steps, args.repeat)),
+        (f"sync x {n}, random unmasked", rate(vector(inst, n, False), args.steps, args.repeat)),
+        (
+            f"sync x {n}, random valid (exact masks)",
+            rate(vector(inst, n, True), args.steps, args.repeat),
+        ),
+    ]
+    cold, warm = mask_ms(inst, args.repeat)
+    print(f"Env throughput on `{inst}` ({args.steps} steps per run, median of {args.repeat})\n")
+    print("| setting | env-steps/s |")
+    print("|---|---|")
+    for name, r in rows:
+        print(f"| {name} | {r:,.0f} |")
+    print(f"| joint mask, cold (ms per state) | {cold:.1f} |")
+    print(f"| joint mask, warm cache (ms per state) | {warm:.3f} |")
+
+
+if __name__ == "__main__":
+    main()
