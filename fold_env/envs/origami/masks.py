@@ -42,7 +42,7 @@ from __future__ import annotations
 import weakref
 from collections import OrderedDict
 from functools import lru_cache
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -166,7 +166,7 @@ class MaskComputer:
         creases = ~(np.asarray(cp.edges_is_boundary) | (cp.edges_assignment == "B"))
         groups: dict[tuple, bool] = {}
         lines: dict[int, tuple] = {}
-        sides: dict[tuple, np.ndarray] = {}
+        sides: dict[tuple, Any] = {}  # per line: face sides; per selection: moving set
         unsupported: dict[tuple, bool] = {}
         valid = np.zeros(len(table), dtype=bool)
         for k, act in enumerate(actions):
@@ -207,7 +207,7 @@ class MaskComputer:
         state: FoldState,
         act: FoldAction,
         lines: dict[int, tuple],
-        sides: dict[tuple, np.ndarray],
+        sides: dict[tuple, Any],
     ) -> tuple:
         """The fold a flat-state valley / mountain / precrease performs: (towards, line,
         moving faces), or ``("rejected",)`` when steps 1-3 already refuse it."""
@@ -230,15 +230,20 @@ class MaskComputer:
         viewer = -1 if state.flipped else 1
         towards = -viewer if act.op is Op.MOUNTAIN else viewer
         scope = "flap" if act.scope is Scope.FLAP else "all"
-        selected = select_moving(
-            state,
-            n,
-            d,
-            moving_side=int(side_now[seed]),
-            scope=scope,
-            seed_face=seed,
-            towards=towards,
-        )
+        moving_side = int(side_now[seed])
+        # scope=all takes every face on the moving side: no seed, no swing direction
+        mkey = (lkey, moving_side, scope) + ((seed, towards) if scope == "flap" else ())
+        selected = sides.get(mkey)
+        if selected is None:
+            selected = sides[mkey] = select_moving(
+                state,
+                n,
+                d,
+                moving_side=moving_side,
+                scope=scope,
+                seed_face=seed,
+                towards=towards,
+            )
         if isinstance(selected, LineFoldOutcome):
             return ("rejected",)
         moving, _hinges = selected
