@@ -13,9 +13,9 @@ affordable:
 
 * only the distinct canonical actions are evaluated (above);
 * cheap rejections first, by the meaning of two reason codes: an outline edge is never a
-  seed crease (``edge_not_crease``), and an op (at an angle) the simulator answers
-  ``unsupported`` once ("not available in this simulator version") is unavailable for
-  every seed;
+  seed crease (``edge_not_crease``), and an (op, side, scope, angle) the simulator answers
+  ``unsupported`` once ("not available in this simulator version": partial angles, a
+  compound op's ``flap`` scope) is unavailable for every seed;
 * actions that are *provably identical* are evaluated once. A flat ``valley`` /
   ``mountain`` / ``precrease`` is :func:`~fold_env.sim.linefold.fold_along_line` of (fold
   line, swing direction, moving set), and its steps 1-3
@@ -176,7 +176,7 @@ class MaskComputer:
                 if uses_edge and not creases[act.edge]:
                     # The paper's outline is never a seed crease (edge_not_crease).
                     continue
-                if unsupported.get((act.op, act.angle)):
+                if unsupported.get((act.op, act.side, act.scope, act.angle)):
                     # The simulator does not offer this op (at this angle) at all.
                     continue
                 if act.op in _LINE_GROUP_OPS and act.angle == 180.0:
@@ -198,7 +198,7 @@ class MaskComputer:
             if gkey is not None:
                 groups[gkey] = res.valid
             if self.dedupe and res.reason is Reason.UNSUPPORTED:
-                unsupported[(act.op, act.angle)] = True
+                unsupported[(act.op, act.side, act.scope, act.angle)] = True
         return np.flatnonzero(valid).astype(np.int32)
 
     def _group_key(
