@@ -1,8 +1,10 @@
 """A random agent on ``Origami-v0``: uniform over the exact valid actions of each state.
 
-Shows the basic loop, the masks, the info fields and the text rendering:
+Shows the basic loop, the masks, the info fields and the text rendering. The default op
+vocabulary is a cheap subset; ``--ops all`` uses every op (exact masks then also run the
+compound ops' completion search on every seed: seconds per new state on a dog face).
 
-    python examples/random_agent.py [--task dog_face] [--episodes 3] [--seed 0]
+    python examples/random_agent.py [--task dog_face] [--episodes 3] [--seed 0] [--ops all]
 """
 
 from __future__ import annotations
@@ -24,9 +26,11 @@ def main() -> None:
     ap.add_argument("--task", default="dog_face", help="instance id, category or tier")
     ap.add_argument("--episodes", type=int, default=3)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--ops", default="valley,mountain,unfold,turn_over,stop")
     args = ap.parse_args()
 
-    env = gym.make("Origami-v0", task=args.task, render_mode="ansi", max_episode_steps=10)
+    ops = None if args.ops == "all" else tuple(args.ops.split(","))
+    env = gym.make("Origami-v0", task=args.task, ops=ops, render_mode="ansi", max_episode_steps=10)
     rng = np.random.default_rng(args.seed)
     _obs, info = env.reset(seed=args.seed)
     for ep in range(args.episodes):

@@ -4,7 +4,7 @@ Choices (kept small so that it learns on 2 CPU cores in a few minutes):
 
 * one training instance of the dog face category (4 folds + stop), the op vocabulary of
   the simple tier (``valley``, ``mountain``, ``stop``), caps ``n_max=16``, ``e_max=24``,
-  ``max_episode_steps=8``; the default observation (not goal-conditioned: the agent sees
+  ``max_episode_steps=6``; the default observation (not goal-conditioned: the agent sees
   the CP with its labels z₀, not α*);
 * :class:`fold_env.envs.JointDiscreteActions`: one ``Discrete`` action per distinct token
   action (1,537 here) with the *exact* simulator mask, so MaskablePPO never proposes an
@@ -43,7 +43,7 @@ def make_env(instance: str, rollout: int) -> gym.Env:
         n_max=16,
         e_max=24,
         ops=OPS,
-        max_episode_steps=8,
+        max_episode_steps=6,
     )
     return JointDiscreteActions(env, rollout_size=rollout)
 
@@ -65,7 +65,8 @@ def main() -> None:
     ap.add_argument("--timesteps", type=int, default=6000)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--instance", default=None, help="an instance id (default: first dog face)")
-    ap.add_argument("--eval-episodes", type=int, default=20)
+    ap.add_argument("--eval-episodes", type=int, default=10)
+    ap.add_argument("--verbose", type=int, default=1)
     args = ap.parse_args()
 
     import torch
@@ -107,7 +108,7 @@ def main() -> None:
             "net_arch": {"pi": [128], "vf": [128]},
         },
         seed=args.seed,
-        verbose=0,
+        verbose=args.verbose,
         device="cpu",
     )
     t0 = time.perf_counter()

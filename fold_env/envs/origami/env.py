@@ -113,8 +113,8 @@ class OrigamiEnv(gym.Env):
     ``CreasePattern``) with ``target`` (FOLD file, ``FoldState``, assignments, angles, or
     None: the CP's own labels); ``obs_mode`` ("dict"/"graph"); ``goal_conditioned``;
     ``n_max``/``e_max`` caps (``CapExceededError`` when a CP exceeds them); ``ops`` (the op
-    vocabulary, must include stop); ``horizon`` (the t/T normalizer; default the
-    ``max_episode_steps`` of ``gym.make``); ``reward``; ``mask_in_obs``; ``render_mode``
+    vocabulary, must include stop); ``horizon`` (the t/T normalizer; default 32, the
+    registered step limit: pass it too when you change ``max_episode_steps``); ``reward``; ``mask_in_obs``; ``render_mode``
     ("rgb_array", "ansi"); ``verify`` (the simulator's layer checks; keep True).
 
     ## Version history
@@ -204,11 +204,12 @@ class OrigamiEnv(gym.Env):
 
     @property
     def horizon(self) -> int:
-        if self._horizon is not None:
-            return self._horizon
-        spec = getattr(self, "spec", None)
-        steps = getattr(spec, "max_episode_steps", None) if spec is not None else None
-        return int(steps) if steps else DEFAULT_HORIZON
+        """T of the ``t / T`` feature: ``horizon=`` or :data:`DEFAULT_HORIZON`.
+
+        The env cannot see the ``TimeLimit`` that ``gym.make(..., max_episode_steps=N)``
+        puts around it, so pass ``horizon=N`` as well when you change the limit.
+        """
+        return self._horizon if self._horizon is not None else DEFAULT_HORIZON
 
     # ------------------------------------------------------------------ gym API
     def reset(
@@ -406,7 +407,7 @@ class OrigamiEnv(gym.Env):
         act = self._last.get("action")
         lines = [
             f"Origami-v0  {task.id}",
-            f"step {self._elapsed}/{self.horizon}  (state t={state.t})  psi={state.psi * 45}°"
+            f"step {self._elapsed}  (valid steps t={state.t})  psi={state.psi * 45}°"
             f"  {'turned over' if state.flipped else 'front up'}",
             f"last action: {'-' if act is None else json.dumps(act)}  reason: {self._last.get('reason')}",
             f"goal distance: {self._distance:.3f}  "
