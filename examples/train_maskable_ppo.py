@@ -4,14 +4,18 @@ Choices (kept small so that it learns on 2 CPU cores in a few minutes):
 
 * one training instance of the dog face category (4 folds + stop), the op vocabulary of
   the simple tier (``valley``, ``mountain``, ``stop``), caps ``n_max=16``, ``e_max=24``,
-  ``max_episode_steps=6``; the default observation (not goal-conditioned: the agent sees
+  ``max_episode_steps=8``, a step cost of 0.01 (the other reward weights at their defaults); the default observation (not goal-conditioned: the agent sees
   the CP with its labels z₀, not α*);
 * :class:`fold_env.envs.JointDiscreteActions`: one ``Discrete`` action per distinct token
   action (1,537 here) with the *exact* simulator mask, so MaskablePPO never proposes an
   invalid fold;
-* the graph features extractor :class:`agents.sb3_graph.OrigamiGraphExtractor`.
+* the graph features extractor :class:`agents.sb3_graph.OrigamiGraphExtractor`;
+* a reverse curriculum (``--expert-starts 0.5``): half the training episodes start from a
+  random state of the expert's trajectory (``env.set_state``), so the success bonus is
+  met early. Without it (``--expert-starts 0``; 6-step limit, no step cost) 4,000 steps
+  ended at 0/10 successes with the greedy policy folding ~7 of 9 creases right. Evaluation always starts from the unfolded sheet.
 
-Measured on the project's 2-core CPU machine (seed 0, defaults, torch 2 threads):
+Measured on the project's 2-core CPU machine (seed 0, defaults, torch 1 thread):
 MEASURED_RESULT
 
     python examples/train_maskable_ppo.py [--timesteps 6000] [--seed 0] [--instance ID]
@@ -31,24 +35,50 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import fold_env  # noqa: F401  (registers Origami-v0)
 from fold_env.envs import JointDiscreteActions
-from fold_env.tasks import list_instances
+from fold_env.tasks import get_instance, list_instances
 
 OPS = ("valley", "mountain", "stop")
 
 
-def make_env(instance: str, rollout: int) -> gym.Env:
+class ExpertStateStarts(gym.Wrapper):
+    """Reverse curriculum: with probability ``p`` an episode starts from a random state of
+    the expert's trajectory (``set_state``) instead of the unfolded sheet, so the agent
+    meets the success bonus early and learns the program backwards. Evaluation uses the
+    plain env (``p = 0``: every episode from the unfolded sheet)."""
+
+    def __init__(self, env: gym.Env, p: float) -> None:
+        super().__init__(env)
+        self.p = p
+
+    def reset(self, *, seed=None, options=None):
+        obs, info = self.env.reset(seed=seed, options=options)
+        base = self.env.unwrapped
+        if self.p > 0 and base.np_random.random() < self.p:
+            states = get_instance(base.task.id).states  # start ... target
+            base.set_state(states[int(base.np_random.integers(len(states)))])
+            obs, info = base.observe()
+        return obs, info
+
+    def action_masks(self):
+        return self.env.action_masks()
+
+
+def make_env(instance: str, rollout: int, p_expert_start: float = 0.0) -> gym.Env:
     env = gym.make(
         "Origami-v0",
         instance=instance,
         n_max=16,
         e_max=24,
         ops=OPS,
-        max_episode_steps=6,
+        max_episode_steps=8,
+        horizon=8,
+        reward={"step_cost": 0.01},
     )
-    return JointDiscreteActions(env, rollout_size=rollout)
+    env = JointDiscreteActions(env, rollout_size=rollout)
+    return ExpertStateStarts(env, p_expert_start) if p_expert_start > 0 else env
 
 
-def run_episode(env: gym.Env, choose, seed: int) -> tuple[bool, int, float]:
+def run_episode(env: gym.Env, choose, seed: int, show: bool = False) -> tuple[bool, int, float]:
     obs, _ = env.reset(seed=seed)
     total, steps = 0.0, 0
     while True:
@@ -56,6 +86,8 @@ def run_episode(env: gym.Env, choose, seed: int) -> tuple[bool, int, float]:
         obs, r, term, trunc, info = env.step(action)
         total += r
         steps += 1
+        if show:
+            print(f"  {info['action']:72} {r:+.3f}  d={info['goal_distance']:.3f}")
         if term or trunc:
             return bool(info["success"]), steps, total
 
@@ -67,6 +99,12 @@ def main() -> None:
     ap.add_argument("--instance", default=None, help="an instance id (default: first dog face)")
     ap.add_argument("--eval-episodes", type=int, default=10)
     ap.add_argument("--verbose", type=int, default=1)
+    ap.add_argument(
+        "--expert-starts",
+        type=float,
+        default=0.5,
+        help="probability that a training episode starts from an expert state (0: never)",
+    )
     args = ap.parse_args()
 
     import torch
@@ -74,10 +112,13 @@ def main() -> None:
 
     from agents.sb3_graph import OrigamiGraphExtractor
 
-    torch.set_num_threads(2)
+    # One thread: the networks are tiny, and on a busy 2-core machine two torch threads
+    # spin against each other (a 24x192 linear layer went from 0.07 ms to 14 ms).
+    torch.set_num_threads(1)
     instance = args.instance or list_instances(category="dog_face", split="train")[0]
-    n_steps = 256
+    n_steps = 128
     env = make_env(instance, rollout=n_steps)
+    train_env = make_env(instance, rollout=n_steps, p_expert_start=args.expert_starts)
     print(f"instance {instance}: {env.action_space.n} joint actions")
 
     # Baseline: uniform random over the valid actions.
@@ -95,11 +136,11 @@ def main() -> None:
 
     model = MaskablePPO(
         "MultiInputPolicy",
-        env,
+        train_env,
         n_steps=n_steps,
         batch_size=64,
-        n_epochs=4,
-        learning_rate=3e-4,
+        n_epochs=10,
+        learning_rate=5e-4,
         gamma=0.99,
         ent_coef=0.01,
         policy_kwargs={
@@ -119,6 +160,8 @@ def main() -> None:
         action, _ = model.predict(obs, action_masks=mask, deterministic=True)
         return int(action)
 
+    print("greedy episode:")
+    run_episode(env, greedy, seed=999, show=True)
     ev = [run_episode(env, greedy, seed=1000 + i) for i in range(args.eval_episodes)]
     wins = sum(s for s, _, _ in ev)
     steps = np.mean([n for _, n, _ in ev])

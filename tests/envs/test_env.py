@@ -90,7 +90,7 @@ def test_observation_in_space_and_fresh():
 
 
 def test_expert_program_succeeds_with_rewards():
-    env = make()
+    env = make(mask_in_obs=False)
     env.reset(seed=0)
     task = env.unwrapped.task
     total, dists = 0.0, []
@@ -197,7 +197,7 @@ def test_graph_async_vector_env_without_shared_memory():
 
 
 def test_get_set_state_round_trip():
-    env = make().unwrapped
+    env = make(ops=("valley", "mountain", "stop")).unwrapped
     env.reset(seed=0)
     snap = env.get_state()
     obs0 = env.set_state(snap)

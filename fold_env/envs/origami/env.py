@@ -300,6 +300,10 @@ class OrigamiEnv(gym.Env):
         self._distance = self._goal_distance(self._state)
         return self._observe(None, None)[0]
 
+    def observe(self) -> tuple[Any, dict[str, Any]]:
+        """The observation and info of the current state (as after a reset to it)."""
+        return self._observe(None, None)
+
     # ------------------------------------------------------------------ rendering
     def render(self) -> Any:
         if self.render_mode is None:
