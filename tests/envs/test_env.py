@@ -288,3 +288,11 @@ def test_goal_conditioned_exposes_target_angles():
     assert obs["edge_feats"].shape[1] == 18
     np.testing.assert_allclose(obs["edge_feats"][:n_e, -1], env.task.target_alpha / 180.0)
     assert make().observation_space["edge_feats"].shape[1] == 17
+
+
+def test_user_cp_snapshot_round_trip():
+    env = OrigamiEnv(cp=REF / "dog.fold", **SMALL, mask_in_obs=False)
+    env.reset(seed=0)
+    snap = env.get_state()
+    env.set_state(snap)
+    assert env.state is snap.state and env.task.id == "user:dog.fold"

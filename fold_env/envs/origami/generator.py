@@ -112,6 +112,8 @@ class TaskGenerator:
 
     def get(self, iid: str) -> EnvTask:
         """The task of one instance id (any OrigamiCode id, not only the selection's)."""
+        if self._user is not None and iid == self._user.id:
+            return self._user
         got = self._cache.get(iid)
         if got is None:
             try:
