@@ -15,6 +15,7 @@ Rows (median over ``--repeat`` runs, one process, on whatever cores the machine 
   the cache cleared / filled (ms per state).
 
     python benchmarks/env_throughput.py [--task ID|CATEGORY] [--steps 400] [--n-envs 8]
+        [--mask-steps 64] [--ops all|valley,mountain,stop]
 """
 
 from __future__ import annotations
@@ -45,8 +46,11 @@ def pick_instance(task: str | None) -> str:
     return list_instances(category=task, split="train")[0]
 
 
+OPS: tuple[str, ...] | None = None  # set from --ops
+
+
 def make(instance: str, **kw):
-    return gym.make("Origami-v0", instance=instance, max_episode_steps=32, **kw)
+    return gym.make("Origami-v0", instance=instance, max_episode_steps=32, ops=OPS, **kw)
 
 
 def rate(fn, steps: int, repeat: int) -> float:
@@ -160,26 +164,44 @@ def main() -> None:
     ap.add_argument("--task", default=None, help="instance id or category (default: dog face)")
     ap.add_argument("--steps", type=int, default=400)
     ap.add_argument("--n-envs", type=int, default=8)
+    ap.add_argument("--mask-steps", type=int, default=64, help="steps of the masked rows")
+    ap.add_argument("--no-masks", action="store_true", help="skip the rows that need masks")
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument(
+        "--ops", default="all", help="op vocabulary: 'all' or a comma list (valley,mountain,stop)"
+    )
     args = ap.parse_args()
+    global OPS
+    OPS = None if args.ops == "all" else tuple(args.ops.split(","))
     inst = pick_instance(args.task)
-    n = args.n_envs
+    n, m = args.n_envs, args.mask_steps
+    print(
+        f"Env throughput on `{inst}`, ops={args.ops} ({args.steps} steps per run, masked rows "
+        f"{m}; median of {args.repeat})\n"
+    )
+    print("| setting | env-steps/s |")
+    print("|---|---|", flush=True)
     rows = [
-        ("single, expert replay", rate(expert_replay(inst), args.steps, args.repeat)),
-        ("single, random unmasked", rate(random_unmasked(inst), args.steps, args.repeat)),
-        ("single, random valid (exact masks)", rate(random_valid(inst), args.steps, args.repeat)),
-        (f"sync x {n}, random unmasked", rate(vector(inst, n, False), args.steps, args.repeat)),
+        ("single, expert replay", lambda: rate(expert_replay(inst), args.steps, args.repeat)),
+        ("single, random unmasked", lambda: rate(random_unmasked(inst), args.steps, args.repeat)),
+        (
+            f"sync x {n}, random unmasked",
+            lambda: rate(vector(inst, n, False), args.steps, args.repeat),
+        ),
+        ("single, random valid (exact masks)", lambda: rate(random_valid(inst), m, args.repeat)),
         (
             f"sync x {n}, random valid (exact masks)",
-            rate(vector(inst, n, True), args.steps, args.repeat),
+            lambda: rate(vector(inst, n, True), m, args.repeat),
         ),
     ]
+    if args.no_masks:
+        rows = rows[:3]
+    for name, fn in rows:
+        r = fn()
+        print(f"| {name} | {r:,.0f} |" if r >= 10 else f"| {name} | {r:.2f} |", flush=True)
+    if args.no_masks:
+        return
     cold, warm = mask_ms(inst, args.repeat)
-    print(f"Env throughput on `{inst}` ({args.steps} steps per run, median of {args.repeat})\n")
-    print("| setting | env-steps/s |")
-    print("|---|---|")
-    for name, r in rows:
-        print(f"| {name} | {r:,.0f} |")
     print(f"| joint mask, cold (ms per state) | {cold:.1f} |")
     print(f"| joint mask, warm cache (ms per state) | {warm:.3f} |")
 

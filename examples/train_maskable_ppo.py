@@ -94,7 +94,7 @@ def run_episode(env: gym.Env, choose, seed: int, show: bool = False) -> tuple[bo
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--timesteps", type=int, default=6000)
+    ap.add_argument("--timesteps", type=int, default=8000)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--instance", default=None, help="an instance id (default: first dog face)")
     ap.add_argument("--eval-episodes", type=int, default=10)
@@ -138,10 +138,10 @@ def main() -> None:
         "MultiInputPolicy",
         train_env,
         n_steps=n_steps,
-        batch_size=64,
+        batch_size=32,
         n_epochs=10,
-        learning_rate=5e-4,
-        gamma=0.99,
+        learning_rate=1e-3,
+        gamma=0.95,
         ent_coef=0.01,
         policy_kwargs={
             "features_extractor_class": OrigamiGraphExtractor,
