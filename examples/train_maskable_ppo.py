@@ -15,8 +15,16 @@ Choices (kept small so that it learns on 2 CPU cores in a few minutes):
   met early. Without it (``--expert-starts 0``; 6-step limit, no step cost) 4,000 steps
   ended at 0/10 successes with the greedy policy folding ~7 of 9 creases right. Evaluation always starts from the unfolded sheet.
 
-Measured on the project's 2-core CPU machine (seed 0, defaults, torch 1 thread):
-MEASURED_RESULT
+Measured once on the project's 2-core CPU machine, shared with other jobs (load average
+about 5), seed 0, defaults, torch 1 thread: 8,000 steps of training took 450 s (about 18
+env steps/s, dominated by exact masks of newly visited states: ~110 ms each, cached
+after). The greedy policy then folds the dog face from the unfolded sheet in 4 folds and
+``stop`` (return 1.95), which is 10/10 evaluation episodes (a deterministic policy on one
+instance, so in effect one trajectory). It found its own program
+(valley e7, valley e3, mountain e8, mountain e12), not the reference one. The training
+success rate, with the expert-state starts, was 0.97 at 4,900 steps and 0.81 at the end.
+The uniform random valid agent: 0/10. Earlier settings failed: lr 3e-4, γ 0.99 and batch
+64 gave 0/10 after 6,000 steps with the same curriculum.
 
     python examples/train_maskable_ppo.py [--timesteps 6000] [--seed 0] [--instance ID]
 """
