@@ -120,7 +120,9 @@ class OrigamiEnv(gym.Env):
     ## Version history
 
     * v0: first release (Level-0 flat ops: valley, mountain, precrease, unfold,
-      inside/outside reverse, turn_over, rotate, stop; compound ops answer ``unsupported``).
+      inside/outside reverse, the compound ops collapse, squash, petal, rabbit_ear and sink
+      with scope ``all`` (scope ``flap`` answers ``unsupported``), turn_over, rotate, stop;
+      partial angles answer ``unsupported``).
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array", "ansi"], "render_fps": 4}
