@@ -230,7 +230,7 @@ def test_task_selection():
     assert ids <= set(list_instances(category="dog_face", split="test")) and len(ids) > 1
     _, info = env.reset(options={"instance": DOG})
     assert info["instance"] == DOG
-    env = OrigamiEnv(tier="simple", split="test_ood", **SMALL)
+    env = OrigamiEnv(tier="simple", split="test_ood")  # default caps: the whole tier fits
     assert env.reset(seed=0)[1]["instance"] in list_instances(split="test_ood")
     obs, _ = OrigamiEnv(task=DOG, **SMALL).reset(seed=0)
     assert obs["goal_tokens"][0] >= 1 and obs["goal_tokens"][1] == 1
