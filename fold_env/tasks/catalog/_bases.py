@@ -14,12 +14,16 @@ from ...sim.program import LineStep as S
 
 __all__ = [
     "BIRD_BASE",
+    "FROG_BASE",
     "PRECREASES",
     "PRELIMINARY",
     "R2",
     "T16",
     "bird_base",
+    "frog_base_program",
+    "frog_petal",
     "petal",
+    "squash",
 ]
 
 R2 = float(np.sqrt(2))
@@ -95,3 +99,122 @@ def bird_base() -> list[S]:
 
 
 BIRD_BASE: tuple[S, ...] = tuple(bird_base())
+
+
+# --- Frog base (models.md §1b): preliminary base, 4 squashes, 4 petal folds -----------------
+
+A_RAY = 1 - R2 / 2  # where the squash rays (22.5° off each midline) meet the edges
+R4 = R2 / 4
+
+
+def _rot(p: Point, k: int) -> Point:
+    """Paper point p turned k quarter turns counter-clockwise about the centre."""
+    x, y = p[0] - 0.5, p[1] - 0.5
+    for _ in range(k):
+        x, y = -y, x
+    return (x + 0.5, y + 0.5)
+
+
+#: The squash rays, precreased as full lines through the centre on the flat square (a
+#: folder pre-marks them to squash accurately; unused parts stay flat creases).
+SQUASH_PRECREASES: tuple[S, ...] = (
+    S("precrease", ((A_RAY, 0), (1 - A_RAY, 1)), moving=(1, 0)),
+    S("precrease", ((1 - A_RAY, 0), (A_RAY, 1)), moving=(1, 0)),
+    S("precrease", ((0, A_RAY), (1, 1 - A_RAY)), moving=(0, 1)),
+    S("precrease", ((0, 1 - A_RAY), (1, A_RAY)), moving=(0, 1)),
+)
+
+# Flap k (k quarter turns from the flap whose spine ends at (1/2, 0)): its spine, its two
+# rays, and the diagonal half that the squash unfolds (the layer that swings across).
+_SQUASH_HINGE = {0: ((1, 0), "F"), 1: ((1, 1), "F"), 2: ((1, 1), "U"), 3: ((0, 1), "F")}
+
+
+def squash(k: int) -> S:
+    """Squash the preliminary-base flap whose spine is the midline half c–rot((½, 0), k).
+
+    The spine opens flat (F) onto the base's axis, the rays 22.5° either side fold (their
+    sense comes from the stacking: U), and one layer's hinge diagonal unfolds; the order and
+    hinge labels are those that keep every intermediate state flat (checked by Level-0).
+    """
+    hinge, label = _SQUASH_HINGE[k]
+    return S(
+        "collapse",
+        creases=(
+            (C, _rot((A_RAY, 0), k), "U"),
+            (C, _rot((1 - A_RAY, 0), k), "U"),
+            (_rot((0.5, 0), k), C, "F"),
+            (C, hinge, label),
+        ),
+        hold=(0.2, 0.05),
+        note="squash",
+    )
+
+
+# Petal points of flap 0: P, P2 on its rays (where the kite creases from the corners end).
+_P, _P2 = (R4, 0.5 - R4), (1 - R4, 0.5 - R4)
+
+#: The petal folds' creases, precreased through all layers of the squashed base (each line
+#: is folded and unfolded once; every flap lies on the same kite, so one line creases all
+#: four flaps): the kite lines from the corners, and the two lines of the middle layer.
+PETAL_PRECREASES: tuple[S, ...] = tuple(
+    S("precrease", (p, q), moving=C, note="petal precrease")
+    for p, q in (
+        ((0, 0), _P),
+        ((1, 0), _P2),
+        ((0.5, 0), _P),
+        ((0.5, 0), _P2),
+        ((R4, 0), _P),
+        ((1 - R4, 0), _P2),
+    )
+)
+
+
+def frog_petal(k: int, corner: Point, label: str) -> S:
+    """Petal fold of squashed flap k (models.md §1b's frog-base labels, flap 0 turned k
+    quarter turns): kite creases from the corners M, the middle layer's 45° creases M and
+    its creases parallel to the axis V, the inner rays M, their outer parts unfolded, the
+    spine folded again (V). ``corner``, ``label``: one adjacent diagonal half c–corner
+    changes to ``label`` so that the centre keeps an even number of folded creases
+    (Kawasaki at the centre: each petal folds its spine, so one diagonal must toggle)."""
+    segs = (
+        ((0, 0), _P, "M"),
+        ((1, 0), _P2, "M"),
+        ((0.5, 0), _P, "M"),
+        ((0.5, 0), _P2, "M"),
+        ((R4, 0), _P, "V"),
+        ((1 - R4, 0), _P2, "V"),
+        (C, _P, "M"),
+        (C, _P2, "M"),
+        (_P, (A_RAY, 0), "F"),
+        (_P2, (1 - A_RAY, 0), "F"),
+        ((0.5, 0), C, "V"),
+    )
+    out = [(_rot(p, k), _rot(q, k), z) for p, q, z in segs]
+    out.append((C, corner, label))
+    return S("collapse", creases=tuple(out), hold=(0.2, 0.05), note="petal fold")
+
+
+def frog_base_program() -> list[S]:
+    """The frog base from the blank square (models.md §1b, crease for crease).
+
+    Precrease diagonals, midlines and the squash rays; collapse the preliminary base;
+    squash the four flaps (order 0, 2, 3, 1); precrease the petal lines; petal fold the four flaps. The flaps
+    go in the order 0, 1, 3, 2 (spines at (½,0), (1,½), (0,½), (½,1)); each petal changes
+    one diagonal half so that the centre's folded creases stay even, ending with the
+    preliminary base's diagonals (V (0,1)–(1,0), F (0,0)–(1,1)). Ends with the closed
+    point (the paper centre) at one end, the four corners at the other.
+    """
+    return [
+        *PRECREASES,
+        *SQUASH_PRECREASES,
+        PRELIMINARY,
+        *(squash(k) for k in (0, 2, 3, 1)),
+        *PETAL_PRECREASES,
+        frog_petal(0, (1, 0), "V"),
+        frog_petal(1, (1, 1), "V"),
+        frog_petal(3, (0, 1), "V"),
+        frog_petal(2, (1, 1), "F"),
+    ]
+
+
+FROG_BASE: tuple[S, ...] = tuple(frog_base_program())
