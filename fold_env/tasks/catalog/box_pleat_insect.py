@@ -18,7 +18,7 @@ with sinks and swivels to thin the legs; those are not modelled).
 
 Parameters: ``segments`` — the number of body pleats (1–3; OOD 4), each one grid unit
 wide, two apart; ``start`` — the first pleat's distance from the open corner (grid units); ``legs`` — none, or the two pairs of axis-parallel pleats at 2 and 3
-(``"short"``) or 2 and 4 (``"long"``) grid units off the axis. OOD: a four-segment body.
+(``"short"``) or 3 and 4 (``"long"``; 1 and 3 or 2 and 4 make the generator's layer solve take minutes) grid units off the axis. OOD: a four-segment body.
 """
 
 from __future__ import annotations
@@ -37,7 +37,7 @@ G = 1 / 16
 Point = tuple[float, float]
 Segment = tuple[Point, Point, str]
 
-_LEGS = {"none": (), "short": (2, 3), "long": (2, 4)}
+_LEGS = {"none": (), "short": (2, 3), "long": (3, 4)}
 
 
 class BoxPleatDesignError(ValueError):
