@@ -126,22 +126,27 @@ SQUASH_PRECREASES: tuple[S, ...] = (
 
 # Flap k (k quarter turns from the flap whose spine ends at (1/2, 0)): its spine, its two
 # rays, and the diagonal half that the squash unfolds (the layer that swings across).
-_SQUASH_HINGE = {0: ((1, 0), "F"), 1: ((1, 1), "F"), 2: ((1, 1), "U"), 3: ((0, 1), "F")}
+_SQUASH_HINGE = {0: ((1, 0), "F"), 1: ((1, 1), "F"), 2: ((1, 1), "V"), 3: ((0, 1), "F")}
+# The rays' senses (rays at rot((a, 0), k), rot((1 − a, 0), k)), written out rather than
+# left to the stacking (U): the layer solver's first solution then differs between
+# symmetric variants and a later petal fold finds no order.
+_SQUASH_RAYS = {0: ("M", "V"), 1: ("M", "V"), 2: ("M", "M"), 3: ("V", "M")}
 
 
 def squash(k: int) -> S:
     """Squash the preliminary-base flap whose spine is the midline half c–rot((½, 0), k).
 
-    The spine opens flat (F) onto the base's axis, the rays 22.5° either side fold (their
-    sense comes from the stacking: U), and one layer's hinge diagonal unfolds; the order and
-    hinge labels are those that keep every intermediate state flat (checked by Level-0).
+    The spine opens flat (F) onto the base's axis, the rays 22.5° either side fold, and one
+    layer's hinge diagonal unfolds; the order and labels are those that keep every
+    intermediate state flat (checked by Level-0).
     """
     hinge, label = _SQUASH_HINGE[k]
+    za, zb = _SQUASH_RAYS[k]
     return S(
         "collapse",
         creases=(
-            (C, _rot((A_RAY, 0), k), "U"),
-            (C, _rot((1 - A_RAY, 0), k), "U"),
+            (C, _rot((A_RAY, 0), k), za),
+            (C, _rot((1 - A_RAY, 0), k), zb),
             (_rot((0.5, 0), k), C, "F"),
             (C, hinge, label),
         ),

@@ -5,7 +5,7 @@ frog base (models.md §1b, reproduced crease for crease): precrease diagonals, m
 the 8 squash rays, collapse the preliminary base, squash the four flaps, precrease the
 petal lines, petal fold the four flaps (``_bases.frog_base_program``). Then the kite
 flaps are narrowed: a valley fold of the front flap's edge from the corner point towards
-the centre line, optionally the second front edge (valley) and the two back edges
+the centre line, optionally a second front edge (valley) and a back edge
 (mountain folds, seen from the front). Ops: Pc, collapse (preliminary base, 4 squashes,
 4 petal folds), V, M. About 30 steps.
 
@@ -17,7 +17,7 @@ final inflation is 3-D; the target is the flat frog base with narrowed flaps.
 Parameters: ``narrow`` — where the narrowing crease meets the flap's inner edge (the ray
 from the petal point to the closed centre), as a fraction of that edge (the reference
 T_REF ≈ 0.35 is the 11.25° fold that brings the raw edge onto the centre line);
-``front_pair``, ``back_upper``, ``back_lower`` — optional narrowing of the other edges.
+``front_pair``, ``back_upper`` — optional narrowing of another front edge / a back edge.
 OOD: the narrowing reaching farthest up the flap, 0.55.
 """
 
@@ -38,11 +38,12 @@ R4 = R2 / 4
 _K = float(np.tan(np.pi / 16))
 T_REF = float((0.5 - R4 - _K * R4) / ((0.5 - R4) + _K * (R2 / 2 - R4)))
 
-# (op, petal point P, its corner) for the front flap, the second front edge, the two back.
+# (op, petal point P, its corner) for the front flap, the second front edge, a back edge.
 _FRONT = ("valley", (R4, 0.5 - R4), (0, 0))
 _FRONT2 = ("valley", (1 - R4, 0.5 - R4), (1, 0))
 _BACK_UPPER = ("mountain", (0.5 + R4, 1 - R4), (1, 1))
-_BACK_LOWER = ("mountain", (0.5 + R4, R4), (1, 0))
+# (A mountain of the back flap at (½ + √2/4, √2/4) was dropped: it folds the same crease
+# pattern as ``front_pair``'s valley, so settings would not be distinct.)
 
 
 def narrowing(op: str, p: tuple[float, float], corner: tuple[int, int], t: float) -> S:
@@ -69,8 +70,6 @@ def program(p: Setting) -> list[S]:
         steps.append(narrowing(*_FRONT2, t))
     if p["back_upper"]:
         steps.append(narrowing(*_BACK_UPPER, t))
-    if p["back_lower"]:
-        steps.append(narrowing(*_BACK_LOWER, t))
     return steps
 
 
@@ -84,17 +83,18 @@ CATEGORY = Category(
     params=(
         Param(
             "narrow",
-            (T_REF, 0.25, 0.45),
+            (T_REF, 0.25, 0.3, 0.4, 0.45),
             ood=(0.55,),
             words={
                 0.25: "with slightly narrowed legs",
+                0.3: "with a little narrowed legs",
+                0.4: "with rather narrowed legs",
                 0.45: "with strongly narrowed legs",
                 0.55: "with very strongly narrowed legs",
             },
         ),
         Param("front_pair", (True, False), words={True: "with both front legs narrowed"}),
         Param("back_upper", (True, False), words={True: "with the upper back leg narrowed"}),
-        Param("back_lower", (True, False), words={True: "with the lower back leg narrowed"}),
     ),
     program=program,
     ood_doc="narrow = 0.55 (narrowing creases reaching farther up than any in training).",
