@@ -42,6 +42,8 @@ CATEGORY_MODULES: tuple[str, ...] = (
     # complex
     "crane",
     "twist_tessellation",
+    "traditional_frog",
+    "box_pleat_insect",
 )
 
 
