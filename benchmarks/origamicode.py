@@ -54,6 +54,11 @@ def _dataset_section(name: str, body: str) -> None:
 
 def run_verify(args: argparse.Namespace) -> int:
     ids = list_instances()
+    population = len(ids)
+    if args.sample and args.sample < len(ids):
+        import random
+
+        ids = sorted(random.Random(args.seed).sample(ids, args.sample), key=ids.index)
     t0 = time.perf_counter()
     reps = []
     for k, r in enumerate(verify_suite(ids, workers=args.workers)):
@@ -93,6 +98,12 @@ def run_verify(args: argparse.Namespace) -> int:
             f"| {t} | {c['categories']} | {c['instances']} | {c['valid']} | {c['distinct']} |"
             for t, c in tier_rows.items()
         )
+        + (
+            f"\n\nVerified a seeded sample of {len(reps)} of the {population} instances "
+            f"(`--sample {args.sample} --seed {args.seed}`); the columns count the sample."
+            if len(reps) < population
+            else ""
+        )
         + f"\n\nTotal: {len(reps)} instances, {len(reps) - len(failed)} valid, {distinct} "
         f"distinct (canonical CP, token program) sequences, "
         f"{len(reps) - len(failed) - distinct} duplicates removed; {len(prompts)} test prompts "
@@ -103,11 +114,14 @@ def run_verify(args: argparse.Namespace) -> int:
     if args.write:
         _dataset_section("Suite", body)
         write_section(
-            "OrigamiCode full verification",
-            f"| instances | valid | distinct | workers | wall s |\n|---|---|---|---|---|\n"
+            "OrigamiCode verification",
+            f"| instances (of {population}) | valid | distinct | workers | wall s | s/instance |\n"
+            f"|---|---|---|---|---|---|\n"
             f"| {len(reps)} | {len(reps) - len(failed)} | {distinct} | {args.workers} | "
-            f"{wall:.0f} |",
-            command=f"python benchmarks/origamicode.py verify --workers {args.workers} --write",
+            f"{wall:.0f} | {wall * args.workers / max(1, len(reps)):.2f} |",
+            command=f"python benchmarks/origamicode.py verify --workers {args.workers}"
+            + (f" --sample {args.sample} --seed {args.seed}" if args.sample else "")
+            + " --write",
         )
     return 1 if failed else 0
 
@@ -159,6 +173,8 @@ def main() -> int:
     sub = ap.add_subparsers(dest="cmd", required=True)
     v = sub.add_parser("verify")
     v.add_argument("--workers", type=int, default=2)
+    v.add_argument("--sample", type=int, default=0, help="verify a seeded sample (0: all)")
+    v.add_argument("--seed", type=int, default=0)
     v.add_argument("--write", action="store_true")
     v.set_defaults(run=run_verify)
     d = sub.add_parser("data")
