@@ -4,6 +4,12 @@ Categories live one per module in :mod:`fold_env.tasks.catalog`; each module def
 ``CATEGORY`` (:class:`~fold_env.tasks.types.Category`). The list below is the benchmark's
 fixed order (ids, splits and prompts depend on it), so new categories go at the end of
 their tier and a version bump of the split files follows.
+
+A category is in the suite only when its instances verify (``learn2fold tasks verify``).
+Modules that are written but still have instances that do not verify are listed in
+:data:`PENDING_MODULES` with the reason: they are importable and tested on their own
+(their tests state the failure as a strict expected failure), but they are not part of the
+benchmark's ids, splits, prompts or datasets until the reason is fixed.
 """
 
 from __future__ import annotations
@@ -13,7 +19,7 @@ from importlib import import_module
 
 from .types import TIERS, Category
 
-__all__ = ["CATEGORY_MODULES", "all_categories", "get_category"]
+__all__ = ["CATEGORY_MODULES", "PENDING_MODULES", "all_categories", "get_category"]
 
 #: Module names under ``fold_env.tasks.catalog``, tier by tier.
 CATEGORY_MODULES: tuple[str, ...] = (
@@ -31,20 +37,28 @@ CATEGORY_MODULES: tuple[str, ...] = (
     # intermediate
     "waterbomb",
     "flapping_bird",
-    "fish",
     "masu_box",
     "square_twist",
     "miura_ori",
     "box_pleat_relief",
-    "lily",
     "tulip",
     "sailboat",
     # complex
     "crane",
     "twist_tessellation",
-    "traditional_frog",
     "box_pleat_insect",
 )
+
+
+#: Written, not yet in the suite: module name → why (see the module docstring above).
+PENDING_MODULES: dict[str, str] = {
+    "fish": "step 9 (both rabbit ears in one collapse) has no token grounding: the ears join "
+    "only through paper corners, where minimal-change completion does not spread",
+    "lily": "the frog base's petal folds: grounding fails at step 17 for some settings, and "
+    "the line program fails under 6 of the 8 symmetries (a symmetry-dependent layer choice)",
+    "traditional_frog": "the frog base's petal folds fail under 6 of the 8 symmetries "
+    "(a symmetry-dependent layer choice in Level-0)",
+}
 
 
 @cache

@@ -105,8 +105,11 @@ def run_list(args: argparse.Namespace) -> int:
         "validation_prompts": min(N_VAL_PROMPTS, len(prompts)),
         "targets": {"instances": 5760, "test_prompts": N_TEST_PROMPTS, "validation": N_VAL_PROMPTS},
     }
+    from fold_env.tasks.registry import PENDING_MODULES
+
     if args.json:
-        print(json.dumps({"summary": summary, "categories": rows}, indent=2))
+        out = {"summary": summary, "categories": rows, "pending": PENDING_MODULES}
+        print(json.dumps(out, indent=2))
         return 0
     print(
         f"{'category':<20} {'tier':<13} {'settings':>8} {'inst':>5} {'train':>6} {'test':>5} "
@@ -121,6 +124,8 @@ def run_list(args: argparse.Namespace) -> int:
         )
         if "error" in r:
             print(f"    ! {r['error']}")
+    for name, why in PENDING_MODULES.items():
+        print(f"pending (not in the suite): {name}: {why}")
     print(
         f"\n{summary['categories']} categories {summary['tiers']}; {summary['instances']} "
         f"instances {summary['splits']}; {summary['test_prompts']} test prompts, "
