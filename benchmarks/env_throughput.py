@@ -170,17 +170,20 @@ def main() -> None:
     ap.add_argument(
         "--ops", default="all", help="op vocabulary: 'all' or a comma list (valley,mountain,stop)"
     )
+    ap.add_argument("--write", action="store_true", help="put the table in docs/benchmarks.md")
     args = ap.parse_args()
     global OPS
     OPS = None if args.ops == "all" else tuple(args.ops.split(","))
     inst = pick_instance(args.task)
     n, m = args.n_envs, args.mask_steps
-    print(
+    head = (
         f"Env throughput on `{inst}`, ops={args.ops} ({args.steps} steps per run, masked rows "
-        f"{m}; median of {args.repeat})\n"
+        f"{m}; median of {args.repeat}). Targets: single env ≥ 5,000 steps/s with random valid "
+        f"actions, SyncVectorEnv of 8 ≥ 10,000 steps/s."
     )
-    print("| setting | env-steps/s |")
-    print("|---|---|", flush=True)
+    print(head + "\n")
+    lines = ["| setting | env-steps/s |", "|---|---|"]
+    print("\n".join(lines), flush=True)
     rows = [
         ("single, expert replay", lambda: rate(expert_replay(inst), args.steps, args.repeat)),
         ("single, random unmasked", lambda: rate(random_unmasked(inst), args.steps, args.repeat)),
@@ -198,12 +201,20 @@ def main() -> None:
         rows = rows[:3]
     for name, fn in rows:
         r = fn()
-        print(f"| {name} | {r:,.0f} |" if r >= 10 else f"| {name} | {r:.2f} |", flush=True)
-    if args.no_masks:
-        return
-    cold, warm = mask_ms(inst, args.repeat)
-    print(f"| joint mask, cold (ms per state) | {cold:.1f} |")
-    print(f"| joint mask, warm cache (ms per state) | {warm:.3f} |")
+        lines.append(f"| {name} | {r:,.0f} |" if r >= 10 else f"| {name} | {r:.2f} |")
+        print(lines[-1], flush=True)
+    if not args.no_masks:
+        cold, warm = mask_ms(inst, args.repeat)
+        lines.append(f"| joint mask, cold (ms per state) | {cold:.1f} |")
+        lines.append(f"| joint mask, warm cache (ms per state) | {warm:.3f} |")
+        print("\n".join(lines[-2:]))
+    if args.write:
+        from benchmarks.report import write_section
+
+        cmd = "python benchmarks/env_throughput.py " + " ".join(sys.argv[1:])
+        write_section(
+            f"Env throughput ({args.ops} ops)", "\n".join(lines), command=cmd.strip(), notes=head
+        )
 
 
 if __name__ == "__main__":
