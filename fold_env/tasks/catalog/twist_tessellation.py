@@ -18,7 +18,10 @@ family (twist folds on a precreased grid) that is exact.
 
 Parameters: ``layout`` — the number of twists along x and y (``"2x1"`` = two twists side
 by side); ``r`` — the diamond's half-diagonal as a fraction of the block's shorter side
-(0.25 is the classic 4 × 4-grid twist). OOD: the narrowest diamond, r = 0.15.
+(0.25 is the classic 4 × 4-grid twist). OOD: the narrowest diamond, r = 0.15. Wider
+diamonds (r = 0.27, 0.3) fold validly in line mode, but with more than one twist their
+final collapse has no token grounding yet (the completion search finds no single collapse
+that reproduces it), so they are not in the suite.
 """
 
 from __future__ import annotations
@@ -151,9 +154,13 @@ CATEGORY = Category(
         ),
         Param(
             "r",
-            (0.25, 0.2, 0.3),
+            (0.25, 0.22, 0.2),
             ood=(0.15,),
-            words={0.2: "with small twists", 0.3: "with large twists", 0.15: "with tiny twists"},
+            words={
+                0.22: "with slightly small twists",
+                0.2: "with small twists",
+                0.15: "with tiny twists",
+            },
         ),
     ),
     program=program,
