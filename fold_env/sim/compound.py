@@ -204,9 +204,11 @@ def refold(
     motion_t = trans - np.einsum("fij,fj->fi", motion_a, state.faces_translation)
     fixed: dict[tuple[int, int], int] = {}
     prefer: dict[tuple[int, int], int] = {}
+    new_pairs: list[tuple[int, int]] = []
     for i, j in pairs.tolist():
         before = old.get((i, j), 0)
         if before == 0:
+            new_pairs.append((i, j))
             continue
         if same[i] and same[j]:
             fixed[(i, j)] = before
@@ -214,7 +216,9 @@ def refold(
             np.abs(motion_a[i] - motion_a[j]).max() <= 1e-9
             and np.abs(motion_t[i] - motion_t[j]).max() <= tol
         ):
-            prefer[(i, j)] = before * int(det[i])
+            # one rigid motion: the old order (turned over if it flips) must survive
+            prefer[(i, j)] = STRONG * before * int(det[i])
+    prefer.update(_new_pair_preferences(state, moving, new_pairs))
     result = LayerSolver(problem).solve(count_limit=1, fixed=fixed, prefer=prefer)
     if not (result.satisfiable and result.orders is not None):
         return _fail(
@@ -254,6 +258,72 @@ def refold(
     rho = np.maximum(state.rho, np.abs(alpha) / 180.0)  # a new crease is remembered
     new_state = moved.evolve(alpha=alpha, rho=rho, pairs=pairs, above=above)
     return LineFoldOutcome(True, Reason.OK, state=new_state, moving=moving, hinges=edges)
+
+
+#: A preference the layer search branches on before the others (see
+#: :meth:`~fold_env.sim.layers.LayerSolver.solve`).
+STRONG = 2
+
+
+def _new_pair_preferences(
+    state: FoldState, moving: np.ndarray, new_pairs: Sequence[tuple[int, int]]
+) -> dict[tuple[int, int], int]:
+    """Where nothing in the old state decides it, on which side of each other two faces
+    that overlap only after the fold should land — a rule of the geometry, never of the
+    faces' numbering, so that symmetric programs get symmetric results.
+
+    Such a pair is a genuine choice of the flat state (e.g. a squashed flap's half sliding
+    into a stack where two U-turns on one line sit in an order the flat state does not
+    record: which of two equally valid orders a squash gives decides whether a later petal
+    fold can close). Left to the solver's default, the first order found would follow face
+    indices, which a symmetry permutes. The rule, for a moving face m against a fixed face
+    f (``old`` is the state before the fold):
+
+    * m had fixed paper only above it (none below): it cannot have swung up through that
+      paper, so it lands below f; fixed paper only below: above f (both *strong*: the
+      search branches on them first, so they win over the weak ones);
+    * otherwise m keeps its relative height: above f iff m lay higher in its old stack than
+      f in its own (height = (faces below - faces above) / faces overlapped); on a tie,
+      towards the viewer (the folder works on the side facing them).
+
+    Two moving faces with different motions compare by height alone (no preference on a
+    tie)."""
+    n_f = state.cp.n_faces
+    old_p = np.asarray(state.pairs, dtype=np.int64).reshape(-1, 2)
+    old_a = np.asarray(state.above, dtype=np.int64)
+    if not new_pairs:
+        return {}
+    hi = np.where(old_a > 0, old_p[:, 0], old_p[:, 1])  # the upper face of each old pair
+    lo = np.where(old_a > 0, old_p[:, 1], old_p[:, 0])
+    n_below = np.bincount(hi, minlength=n_f).astype(float)
+    n_above = np.bincount(lo, minlength=n_f).astype(float)
+    height = (n_below - n_above) / np.maximum(n_below + n_above, 1.0)
+    # fixed paper above / below each moving face
+    fixed_above = np.zeros(n_f, dtype=bool)
+    fixed_below = np.zeros(n_f, dtype=bool)
+    cross = moving[hi] & ~moving[lo]
+    fixed_below[hi[cross]] = True
+    cross = moving[lo] & ~moving[hi]
+    fixed_above[lo[cross]] = True
+    viewer = -1 if state.flipped else 1
+    eps = 1e-12
+    out: dict[tuple[int, int], int] = {}
+    for i, j in new_pairs:
+        if moving[i] != moving[j]:
+            m, f = (i, j) if moving[i] else (j, i)
+            if fixed_above[m] != fixed_below[m]:
+                x = STRONG if fixed_below[m] else -STRONG
+            elif height[m] > height[f] + eps:
+                x = 1
+            elif height[m] < height[f] - eps:
+                x = -1
+            else:
+                x = viewer
+            out[(i, j)] = x if m == i else -x
+        elif moving[i]:
+            if abs(height[i] - height[j]) > eps:
+                out[(i, j)] = 1 if height[i] > height[j] else -1
+    return out
 
 
 def _fail(

@@ -303,7 +303,7 @@ class LayerSolver:
         one found (values of ``comp``). The solver's state is left unchanged."""
         if len(comp) == 1 and self.degree[comp[0]] == 0:
             n_sol = 2 if (limit is None or limit >= 2) else 1
-            return n_sol, np.array([prefer.get(int(comp[0]), 1)], dtype=np.int8)
+            return n_sol, np.array([1 if prefer.get(int(comp[0]), 1) > 0 else -1], dtype=np.int8)
         search = _ComponentSearch(self, comp, prefer)
         return search.run(limit)
 
@@ -320,7 +320,10 @@ class LayerSolver:
                 all; 1: only decide satisfiability and find one order).
             fixed: pinned orders ``{(f, g): +1 if f above g else -1}`` (pairs that do not
                 overlap are ignored), e.g. the previous state's orders.
-            prefer: the value to try first when branching on a pair (same format).
+            prefer: the value to try first when branching on a pair (same format); a
+                value of magnitude 2 is a *strong* preference, branched on before the
+                others (by constraint count), so that when preferences conflict the strong
+                ones win whatever the faces' numbering.
         """
         if count_limit is not None and count_limit < 1:
             raise ValueError("count_limit must be at least 1 (or None for no limit)")
@@ -341,7 +344,8 @@ class LayerSolver:
         if not m:
             return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int8)
         fg = np.asarray(list(m.keys()), dtype=np.int64).reshape(-1, 2)
-        val = np.where(np.asarray(list(m.values())) > 0, 1, -1)
+        raw = np.asarray(list(m.values()))
+        val = np.where(raw > 0, 1, -1) * np.maximum(np.abs(raw), 1)
         k, sign = self.problem.literals(fg[:, 0], fg[:, 1])
         keep = k >= 0
         return k[keep], (val[keep] * sign[keep]).astype(np.int8)
@@ -375,7 +379,7 @@ class LayerSolver:
         if fixed:
             fv, fx = self._literal_map(fixed)
             try:
-                self._assign(fv, fx, np.full(len(fv), -1))
+                self._assign(fv, np.sign(fx).astype(np.int8), np.full(len(fv), -1))
             except _ConflictError as exc:
                 return self._fail("fixed_conflict", exc)
         pv, px = self._literal_map(prefer)
@@ -461,8 +465,15 @@ class _ComponentSearch:
         self.val = [0] * n
         self.trail: list[int] = []
         deg = np.bincount(v, minlength=n)
-        self.order = np.argsort(-deg, kind="stable").tolist()
         self.prefer = {int(local[g]): int(x) for g, x in prefer.items() if local[g] >= 0}
+        # Strong preferences (|x| = 2) are branched on first, so that when preferences
+        # conflict the strong ones win whatever the faces' numbering.
+        strong = np.zeros(n, dtype=np.int64)
+        for g, x in self.prefer.items():
+            if abs(x) > 1:
+                strong[g] = 1
+        self.order = np.lexsort((-deg, -strong)).tolist()
+        self.prefer = {g: (1 if x > 0 else -1) for g, x in self.prefer.items()}
 
     def assign(self, v: int, x: int) -> bool:
         """Set v = x and propagate; on a contradiction undo everything and return False."""

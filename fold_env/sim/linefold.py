@@ -463,42 +463,80 @@ def flap_region(
 
 def _moving_parts(
     state: FoldState, n: np.ndarray, d: float, moving_side: int, side: np.ndarray
-) -> list:
-    """Folded polygon of each face's part on the moving side (None if it has none)."""
-    from shapely.geometry import Polygon
-
+) -> list[np.ndarray | None]:
+    """Folded polygon (corner array) of each face's part on the moving side (None if it
+    has none)."""
     cp = state.cp
     vf = state.vertices_folded
-    big = 4.0 * (cp.scale + abs(d)) + float(np.abs(vf).max(initial=0.0))
-    t = np.array([-n[1], n[0]])
-    c = n * d
-    half = Polygon(
-        [
-            c + big * t,
-            c - big * t,
-            c - big * t + moving_side * big * n,
-            c + big * t + moving_side * big * n,
-        ]
-    )
-    parts = []
+    tol = ON_LINE_RTOL * cp.scale
+    parts: list[np.ndarray | None] = []
     for f, cyc in enumerate(cp.faces_vertices):
         if side[f] == -moving_side:
             parts.append(None)
             continue
-        poly = Polygon(vf[list(cyc)])
-        parts.append(poly if side[f] == moving_side else poly.intersection(half))
+        poly = vf[list(cyc)]
+        parts.append(
+            poly if side[f] == moving_side else clip_half_plane(poly, n, d, moving_side, tol)
+        )
     return parts
 
 
+def clip_half_plane(
+    poly: np.ndarray, n: np.ndarray, d: float, keep: int, tol: float = 0.0
+) -> np.ndarray | None:
+    """The part of a convex polygon (corner array) with ``keep * (n·x - d) >= 0`` (None if
+    it has no area there). One Sutherland-Hodgman pass: a convex polygon stays convex."""
+    s = keep * (poly @ np.asarray(n, dtype=float) - d)
+    s[np.abs(s) <= tol] = 0.0
+    if (s <= 0).all():
+        return None
+    out = []
+    k = len(poly)
+    for a in range(k):
+        b = (a + 1) % k
+        if s[a] >= 0:
+            out.append(poly[a])
+        if s[a] * s[b] < 0:
+            out.append(poly[a] + (s[a] / (s[a] - s[b])) * (poly[b] - poly[a]))
+    return np.asarray(out) if len(out) >= 3 else None
+
+
+def convex_overlap(p: np.ndarray, q: np.ndarray) -> float:
+    """How deep two convex polygons (corner arrays, either orientation) overlap: the least
+    overlap of their projections over every side normal of both (separating axis
+    theorem); <= 0 when they are disjoint or only touch.
+
+    Used instead of a polygon overlay's intersection area, which GEOS can get wrong for
+    two faces that coincide up to rounding (two folded triangles 1e-16 apart once gave an
+    empty intersection, so a split dropped their layer order)."""
+    best = np.inf
+    for poly in (p, q):
+        edge = np.roll(poly, -1, axis=0) - poly
+        length = np.hypot(edge[:, 0], edge[:, 1])
+        ok = length > 0
+        axes = np.stack([-edge[ok, 1], edge[ok, 0]], axis=1) / length[ok, None]
+        pp, qq = p @ axes.T, q @ axes.T  # (corners, axes)
+        ov = np.minimum(pp.max(axis=0), qq.max(axis=0)) - np.maximum(pp.min(axis=0), qq.min(axis=0))
+        if len(ov):
+            best = min(best, float(ov.min()))
+    return best
+
+
 def _overlaps_flap(
-    parts: list, g: int, flap: np.ndarray, state: FoldState, i: np.ndarray, j: np.ndarray
+    parts: list[np.ndarray | None],
+    g: int,
+    flap: np.ndarray,
+    state: FoldState,
+    i: np.ndarray,
+    j: np.ndarray,
 ) -> bool:
-    if parts[g] is None or parts[g].is_empty:
+    part = parts[g]
+    if part is None:
         return False
-    tol = 1e-12 * state.cp.scale**2
+    tol = _TOUCH * state.cp.scale
     partners = np.concatenate([j[(i == g) & flap[j]], i[(j == g) & flap[i]]])
     return any(
-        parts[f] is not None and parts[g].intersection(parts[f]).area > tol
+        (other := parts[f]) is not None and convex_overlap(part, other) > tol
         for f in partners.tolist()
     )
 

@@ -18,6 +18,7 @@ import numpy as np
 
 from ..cp.io.soup import cp_from_segments
 from ..cp.pattern import CreasePattern
+from .linefold import _TOUCH, convex_overlap
 from .state import FoldState
 
 __all__ = ["split_along_line"]
@@ -113,14 +114,17 @@ def _carry_state(
     pairs, above = [], []
     mats, trans = state.faces_matrix[parent_face], state.faces_translation[parent_face]
     folded = [
-        Polygon(new_cp.vertices_coords[list(c)] @ mats[g].T + trans[g])
+        new_cp.vertices_coords[list(c)] @ mats[g].T + trans[g]
         for g, c in enumerate(new_cp.faces_vertices)
     ]
-    min_area = 1e-12 * cp.scale**2
+    touch = _TOUCH * cp.scale
     for (i, j), s in zip(state.pairs.tolist(), state.above.tolist(), strict=True):
         for ci in children[i]:
             for cj in children[j]:
-                if folded[ci].intersection(folded[cj]).area <= min_area:
+                # a separating-axis test, not a polygon overlay: see convex_overlap
+                if len(children[i]) * len(children[j]) > 1 and (
+                    convex_overlap(folded[ci], folded[cj]) <= touch
+                ):
                     continue
                 if ci < cj:
                     pairs.append((ci, cj))
