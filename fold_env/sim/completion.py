@@ -143,12 +143,7 @@ def changes_between(state: FoldState, alpha: np.ndarray) -> Change:
             for m0, m1, c1 in lines
         ):
             lines.append((float(n[0]), float(n[1]), c))
-    share = False
-    if len(folds):
-        common = set(cp.edges_vertices[folds[0]].tolist())
-        for e in folds[1:].tolist():
-            common &= set(cp.edges_vertices[e].tolist())
-        share = bool(common)
+    share = bool(len(folds)) and _rays_from_one_vertex(cp, folds.tolist())
     return Change(
         folds=tuple(int(e) for e in folds),
         unfolds=tuple(int(e) for e in unfolds),
@@ -156,6 +151,74 @@ def changes_between(state: FoldState, alpha: np.ndarray) -> Change:
         lines=len(lines),
         folds_share_vertex=share,
     )
+
+
+def _cross2(u: np.ndarray, v: np.ndarray) -> float:
+    return float(u[0] * v[1] - u[1] * v[0])
+
+
+def _rays_from_one_vertex(cp: CreasePattern, folds: list[int]) -> bool:
+    """Whether some vertex v starts every folded crease: each folded edge lies on a straight
+    run of folded edges from v (in the CP). A crease line is often cut into several edges
+    by the lines crossing it (a rabbit ear's bisector crossed by other precreases), so
+    "the folds share a vertex" must follow each line back to its end, not only its first
+    edge."""
+    xy = cp.vertices_coords
+    ev = cp.edges_vertices
+    tol = 1e-9 * cp.scale * cp.scale
+    by_vertex: dict[int, list[int]] = {}
+    for e in folds:
+        for w in ev[e].tolist():
+            by_vertex.setdefault(int(w), []).append(e)
+
+    def reaches(v: int, e: int) -> bool:
+        # Walk from e's end nearer v towards v along collinear folded edges.
+        pv = xy[v]
+        a, b = (int(w) for w in ev[e])
+        for _ in range(len(folds) + 1):
+            if v in (a, b):
+                return True
+            if abs(_cross2(xy[a] - pv, xy[b] - pv)) > tol:
+                return False
+            near = a if np.hypot(*(xy[a] - pv)) < np.hypot(*(xy[b] - pv)) else b
+            nxt = None
+            for f in by_vertex.get(near, []):
+                c, d = (int(w) for w in ev[f])
+                other = d if c == near else c
+                if f != e and np.hypot(*(xy[other] - pv)) < np.hypot(*(xy[near] - pv)):
+                    if abs(_cross2(xy[other] - pv, xy[near] - pv)) <= tol:
+                        nxt = f
+                        break
+            if nxt is None:
+                return False
+            e, (a, b) = nxt, (int(w) for w in ev[nxt])
+        return False
+
+    candidates = sorted(by_vertex)
+    return any(all(reaches(v, e) for e in folds) for v in candidates)
+
+
+#: Ops whose signature needs the new folds to share a vertex (``folds_share_vertex``).
+_ONE_VERTEX_OPS = frozenset({Op.SQUASH, Op.RABBIT_EAR})
+
+_COLLINEAR: weakref.WeakKeyDictionary[CreasePattern, list[int]] = weakref.WeakKeyDictionary()
+
+
+def _collinear_vertices(cp: CreasePattern) -> list[int]:
+    """Per edge, the vertices on its line as a bitmask (bit v set: vertex v)."""
+    got = _COLLINEAR.get(cp)
+    if got is None:
+        xy = cp.vertices_coords
+        a, b = xy[cp.edges_vertices[:, 0]], xy[cp.edges_vertices[:, 1]]
+        d = b - a
+        length = np.hypot(d[:, 0], d[:, 1])
+        rel = xy[None, :, :] - a[:, None, :]  # (E, V, 2)
+        off = np.abs(d[:, None, 0] * rel[..., 1] - d[:, None, 1] * rel[..., 0])
+        on = off <= 1e-9 * cp.scale * np.maximum(length, 1e-300)[:, None]
+        weights = [1 << v for v in range(cp.n_vertices)]
+        got = [sum(w for w, hit in zip(weights, row, strict=True) if hit) for row in on.tolist()]
+        _COLLINEAR[cp] = got
+    return got
 
 
 #: Per op, which changes it accepts (documented with the canonical cases in docs/ops.md).
@@ -327,6 +390,14 @@ class _Search:
         self._local = self.tab.flat
         self._opts: dict[tuple[int, tuple[float | None, ...]], list | None] = {}
         self._in_frontier: set[int] = set()
+        # Ops whose signature needs every new fold on a ray from one vertex prune a branch
+        # as soon as no vertex lies on the lines of all its new folds (exact: the folds of
+        # a branch only grow). Without it a rabbit ear on a busy CP enumerates completions
+        # that also fold unrelated labelled lines and hits the node cap before any passes.
+        self.on_line: list[int] | None = (
+            _collinear_vertices(cp) if self.op in _ONE_VERTEX_OPS else None
+        )
+        self.centres = -1  # bitmask of the vertices still possible (all)
 
     # -------------------------------------------------------------- local test
     def _flat_ok(self, v: int, values: tuple[float, ...]) -> bool:
@@ -406,6 +477,9 @@ class _Search:
             assign = {seed: x}
             self.frontier = [int(v) for v in cp.edges_vertices[seed] if self.interior[v]]
             self._in_frontier = set(self.frontier)
+            self.centres = -1
+            if self.on_line is not None and self.alpha[seed] == 0.0:
+                self.centres = self.on_line[seed]
             self._dfs(assign, 0, self.cost[seed][x], 1, rest)
 
     def _dfs(self, assign: dict[int, float], i: int, dc: int, dn: int, rest: int) -> None:
@@ -429,12 +503,22 @@ class _Search:
         ends, interior, alpha, neg = self.ends, self.interior, self.alpha, self.neg
         frontier, in_frontier = self.frontier, self._in_frontier
         new = [k for k, e in enumerate(inc) if e not in assign]
+        on_line, centres = self.on_line, self.centres
         for odc, odn, values in opts:
             self.nodes += 1
             if self.nodes > self.limits.nodes:
                 self.capped = True
                 self.stuck.add(v)
                 return
+            if on_line is not None:
+                mask = centres
+                for k in new:
+                    e = inc[k]
+                    if values[k] != 0.0 and alpha[e] == 0.0:
+                        mask &= on_line[e]
+                if mask == 0:
+                    continue  # the new folds have no common vertex: not the op's shape
+                self.centres = mask
             pushed = 0
             drest = 0
             for k in new:
@@ -452,6 +536,7 @@ class _Search:
                 in_frontier.discard(frontier.pop())
             for k in new:
                 del assign[inc[k]]
+            self.centres = centres
             if self.capped:
                 return
 

@@ -35,13 +35,14 @@ the program there:
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..cp.canonical import IndexMap, canonicalize
 from ..cp.pattern import CreasePattern
-from .actions import FoldAction
+from .actions import FoldAction, Op
 from .completion import COMPOUND_OPS, SIGNATURES, changes_between
 from .level0 import Level0Sim, StepResult
 from .linefold import line_through, side_of_faces
@@ -183,10 +184,57 @@ def _find_split(
 
 def _part_candidates(
     sim: Level0Sim, cp: CreasePattern, state: FoldState, target: FoldState, budget: list[int]
-):
-    """Valid token actions whose crease changes are a non-empty part of the step's."""
+) -> Iterator[tuple[FoldAction, StepResult]]:
+    """Valid token actions whose crease changes are a non-empty part of the step's.
+
+    *Exact* parts come first: those that put every face they move where the target has it
+    (the others follow, in the same order, without new trials). A compound token op holds
+    the seed's other face still; a part holding a face that the step moves displaces the
+    rest of the model, which no later part can undo (two rabbit ears: each ear seeded on
+    the wrong side moves the whole sheet around its own flap). Parts that move a face
+    twice (an accordion pleat) are not exact and still found, after the exact ones."""
+    later: list[tuple[FoldAction, StepResult]] = []
+    for action, result in _part_trials(sim, cp, state, target, budget):
+        if _moves_to_target(state, result.next_state, target):
+            yield action, result
+        else:
+            later.append((action, result))
+    yield from later
+
+
+def _moves_to_target(state: FoldState, nxt: FoldState, target: FoldState) -> bool:
+    """Every face whose isometry changes from ``state`` to ``nxt`` has its target one."""
+    tol = 1e-9 * state.cp.scale
+
+    def differ(a: FoldState, b: FoldState) -> np.ndarray:
+        return (np.abs(a.faces_matrix - b.faces_matrix).max(axis=(1, 2)) > 1e-9) | (
+            np.abs(a.faces_translation - b.faces_translation).max(axis=1) > tol
+        )
+
+    moved = differ(state, nxt)
+    return not (moved & differ(nxt, target)).any()
+
+
+def _part_trials(
+    sim: Level0Sim, cp: CreasePattern, state: FoldState, target: FoldState, budget: list[int]
+) -> Iterator[tuple[FoldAction, StepResult]]:
+    """Every valid part action, in the fixed trial order (``_part_candidates``).
+
+    A compound op is tried only if a part of the step can have its signature: a part's
+    changes are some of the step's (each edge changing the same way), so an op that needs
+    an unfold (squash, petal), a flip (sink) or three folds (rabbit_ear) needs the step
+    to have them. Skipping the others changes no result; it saves their completion
+    searches, which find nothing only after enumerating every local assignment."""
     changed = np.flatnonzero(target.alpha != state.alpha)
-    ops = ("valley", "mountain", "unfold", *_REVERSE_OPS, *(op.value for op in COMPOUND_OPS))
+    step = changes_between(state, target.alpha)
+    possible = {
+        Op.SQUASH: bool(step.unfolds),
+        Op.PETAL: bool(step.unfolds),
+        Op.SINK: bool(step.flips),
+        Op.RABBIT_EAR: len(step.folds) >= 3,
+    }
+    compound = (op.value for op in COMPOUND_OPS if possible.get(op, True))
+    ops = ("valley", "mountain", "unfold", *_REVERSE_OPS, *compound)
     line_ops = {"valley", "mountain", "unfold", *_REVERSE_OPS}
     for e in changed.tolist():
         for op in ops:

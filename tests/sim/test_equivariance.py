@@ -157,3 +157,49 @@ def test_waterbomb_low_corner_short_sides(symmetry: str, back: bool) -> None:
 
     steps = program({"corner": 0.4, "sides": "short", "back": back})
     assert assert_equivariant(steps, symmetry).valid
+
+
+# ----------------------------------------------------------------------------- fish
+def _fish_steps(full: bool) -> list[LineStep]:
+    from fold_env.tasks.catalog.fish import FISH_BASE, PRECREASES, program
+
+    if full:
+        return program({"tail": 0.3, "fin": 0.08, "mouth": 0.1})
+    return [*PRECREASES, FISH_BASE]
+
+
+@pytest.mark.parametrize("full", [False, True])
+def test_fish_base_grounds_as_two_rabbit_ears(full: bool) -> None:
+    """The fish base's collapse (two rabbit ears joined only through paper corners, which
+    no completion crosses) grounds as two token actions on the final CP, each one ear:
+    the ear's bisector is cut by other precreases, so 'the folds share a vertex' follows
+    each line back to the ear's centre; the first ear is seeded on the side that leaves
+    the rest of the sheet in place; and the rabbit-ear search prunes branches whose folds
+    have no common vertex (on the full fish's CP it hit its node cap before)."""
+    from fold_env.sim.ground import ground_program
+
+    steps = _fish_steps(full)
+    run = run_line_program(steps)
+    assert run.valid
+    g = ground_program(run)
+    from fold_env.tasks.catalog.fish import PRECREASES
+
+    ears = [a for a, k in zip(g.actions, g.steps, strict=True) if k == len(PRECREASES) + 1]
+    assert len(ears) == 2
+    assert ears[0].op.value == "rabbit_ear"
+    assert ears[1].op.value in ("collapse", "rabbit_ear")
+    # the grounded actions end on the final CP's labels (each step matched its target)
+    assert list(g.states[-1].z) == list(g.cp.edges_assignment)
+    # deterministic
+    assert ground_program(run).actions == g.actions
+
+
+@pytest.mark.parametrize("symmetry", ["rot90", "flip_x"])
+def test_fish_grounds_under_symmetry(symmetry: str) -> None:
+    from fold_env.sim.ground import ground_program
+
+    run = run_line_program(transform_program(_fish_steps(True), symmetry))
+    assert run.valid
+    g = ground_program(run)
+    assert len(g.actions) == len(run.results) + 1  # the collapse is two actions
+    assert list(g.states[-1].z) == list(g.cp.edges_assignment)
