@@ -26,14 +26,6 @@ from fold_env.tasks.symmetry import SYMMETRY_NAMES, transform_program
 R4 = float(np.sqrt(2)) / 4
 
 
-FROG_BASE_NOT_SYMMETRIC = pytest.mark.xfail(
-    strict=True,
-    reason="the frog base (same program as complex2's _bases.frog_base_program) fails under "
-    "every symmetry but identity and flip_antidiag: step 20, the first petal-fold collapse, "
-    "'the collapsed paper has no layer order' (fixed_conflict / orientation_conflict)",
-)
-
-
 @cache
 def stem_state(narrow: int, symmetry: str) -> tuple[int, FoldState]:
     """The frog base and narrowing for ``narrow``, run once: (its length, its final state)."""
@@ -135,16 +127,12 @@ def test_lily_is_narrowed_and_its_petals_are_down() -> None:
     assert width == pytest.approx(2 * H * np.tan(np.pi / 8), abs=1e-9) and span.min() < 0.2
 
 
-@FROG_BASE_NOT_SYMMETRIC
 @pytest.mark.parametrize(("k", "g"), [(0, "rot90"), (13, "flip_diag"), (23, "flip_y")])
 def test_sampled_symmetries_fold(k: int, g: str) -> None:
     run_setting(LILY.settings()[k], g)
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(
-    strict=False, reason="frog base fails under most symmetries (see FROG_BASE_NOT_SYMMETRIC)"
-)
 @pytest.mark.parametrize("g", SYMMETRY_NAMES[1:])
 def test_every_setting_and_symmetry_folds(g: str) -> None:
     for s in LILY.settings():
