@@ -1,7 +1,7 @@
 """Dragon (complex tier): a bird base folded from the blintzed square, then shaped flat.
 
 Source: the traditional blintzed-bird-base dragon of models.md C3, as far as it is exact in
-Level-0 today. Precrease both diagonals; valley the four corners to the centre (blintz);
+Level-0 today. Valley the four corners to the centre (blintz);
 fold a bird base from the blintzed square — the bird-base program (``_bases.BIRD_BASE``:
 precreases, preliminary-base collapse, kite precreases, petal fold front and back) mapped
 onto the diamond whose corners are the edge midpoints, every line going through all
@@ -11,7 +11,7 @@ sense, since a blintz layer lies face down on the diamond). Then, as in the cran
 both legs front and back, inside reverse fold the neck and the tail through the waist,
 inside reverse fold the head; optionally reverse fold the tail's tip (a curled tail) and
 fold both wings down (valley in front, mountain behind, parallel to the petal hinge).
-About 30 steps; ops Pc, V, M, TO, collapse (preliminary base, 2 petal folds), IR ×3–4.
+25 to 28 steps; ops Pc, V, M, TO, collapse (preliminary base, 2 petal folds), IR ×3–4.
 
 The blintz goes inside: the map is the orientation-reversing similarity
 p ↦ (½ + (y − x)/2, (x + y)/2) (models.md's R45°/√2 map composed with the mirror y = x)
@@ -50,10 +50,10 @@ Point = tuple[float, float]
 Q_REF = float(np.sqrt(2 + np.sqrt(2)) / 4)  # ≈ 0.46194, the crane's neck and tail
 HEAD = 1 - 0.8852990250365  # the crane's head: the spine point (1 - t, t)
 
-#: Precrease both diagonals, then valley the four corners to the centre.
+#: Valley the four corners to the centre. (The diagrams precrease the diagonals first to
+#: mark the centre; here the bird base's midline precreases, mapped onto the diamond, are
+#: those diagonals, so precreasing them before would repeat two steps.)
 BLINTZ: tuple[S, ...] = (
-    S("precrease", ((0, 0), (1, 1)), moving=(1, 0)),
-    S("precrease", ((0, 1), (1, 0)), moving=(1, 1)),
     S("valley", ((0.5, 0), (1, 0.5)), moving=(1, 0), note="blintz"),
     S("valley", ((1, 0.5), (0.5, 1)), moving=(1, 1), note="blintz"),
     S("valley", ((0.5, 1), (0, 0.5)), moving=(0, 1), note="blintz"),
