@@ -88,9 +88,9 @@ def test_settings_give_distinct_crease_patterns() -> None:
 
 
 def _diamond(p: np.ndarray) -> tuple[float, float]:
-    """models.md C3's map onto the diamond, composed with the mirror y = x."""
+    """models.md C3's map onto the diamond, after the mirror y = 1/2."""
     x, y = p
-    return (0.5 + (y - x) / 2, (x + y) / 2)
+    return ((x + y) / 2, 0.5 + (x - y) / 2)
 
 
 # Each corner's quadrant of the square and the reflection across its blintz line.

@@ -14,11 +14,13 @@ fold both wings down (valley in front, mountain behind, parallel to the petal hi
 25 to 28 steps; ops Pc, V, M, TO, collapse (preliminary base, 2 petal folds), IR ×3–4.
 
 The blintz goes inside: the map is the orientation-reversing similarity
-p ↦ (½ + (y − x)/2, (x + y)/2) (models.md's R45°/√2 map composed with the mirror y = x)
-with every sense reversed (V ↔ M in the collapses, valley ↔ mountain), i.e. the bird base
-folded with the blintzed side inwards, as the diagrams do. With the blintz outside (the
-plain R45° map) the front petal fold has no layer order — the blintz triangles on the
-outside cannot follow the lifted flap — so that variant is not used.
+p ↦ ((x + y)/2, ½ + (x − y)/2) (models.md's R45°/√2 map after the mirror y = ½) with every
+sense reversed (V ↔ M in the collapses, valley ↔ mountain), i.e. the bird base folded with
+the blintzed side inwards, as the diagrams do. With the blintz outside (the plain R45° map)
+the front petal fold has no layer order — the blintz triangles on the outside cannot follow
+the lifted flap — so that variant is not used. Of the four mirrors, y = ½ is one whose eight
+symmetric programs all fold: with the mirror y = x, the program's flip_diag image fails at
+the first kite precrease (Level-0's internal "stacking of a rigid part changed" check).
 
 Not modelled: the diagrams then pull the four blintz corners out from inside the base
 (they become the legs) and thin the body with sinks, and the wings are spread in 3-D.
@@ -72,12 +74,12 @@ def _exact(p: np.ndarray) -> Point:
 
 
 def to_diamond(p: Point | None) -> Point | None:
-    """The bird-base paper point ``p`` on the blintzed square's diamond (mirror y = x, then
+    """The bird-base paper point ``p`` on the blintzed square's diamond (mirror y = ½, then
     R45°/√2 about the centre): corners go to edge midpoints, the centre stays."""
     if p is None:
         return None
     x, y = float(p[0]), float(p[1])
-    return _exact(np.array([0.5 + (y - x) / 2, (x + y) / 2]))
+    return _exact(np.array([(x + y) / 2, 0.5 + (x - y) / 2]))
 
 
 def _reflect_into_corner(p: np.ndarray, k: int) -> np.ndarray:
