@@ -37,6 +37,7 @@ CATEGORY_MODULES: tuple[str, ...] = (
     # intermediate
     "waterbomb",
     "flapping_bird",
+    "fish",
     "masu_box",
     "square_twist",
     "miura_ori",
@@ -52,12 +53,12 @@ CATEGORY_MODULES: tuple[str, ...] = (
 
 #: Written, not yet in the suite: module name → why (see the module docstring above).
 PENDING_MODULES: dict[str, str] = {
-    "fish": "step 9 (both rabbit ears in one collapse) has no token grounding: the ears join "
-    "only through paper corners, where minimal-change completion does not spread",
-    "lily": "the frog base's petal folds: grounding fails at step 17 for some settings, and "
-    "the line program fails under 6 of the 8 symmetries (a symmetry-dependent layer choice)",
-    "traditional_frog": "the frog base's petal folds fail under 6 of the 8 symmetries "
-    "(a symmetry-dependent layer choice in Level-0)",
+    "dragon": "grounding stalls at the blintzed bird base's front petal fold: no single token "
+    "action reproduces it and the split search on the final CP runs for over 15 minutes",
+    "lily": "grounding fails at step 17 (the preliminary-base collapse on the final CP): the "
+    "centre vertex has ~32 edges, beyond the completion search's per-vertex cap",
+    "traditional_frog": "its frog base program (catalog/_bases.py) has no layer order at "
+    "step 20 (the second petal fold) since the canonical layer choice for squashes landed",
 }
 
 

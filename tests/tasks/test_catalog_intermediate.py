@@ -5,7 +5,7 @@ valid in line mode with distinct final crease patterns; a sample of the other sy
 runs valid too (all of them under ``-m slow``); the reference settings reproduce the
 models.md crease patterns (bird base file, waterbomb/fish bases, square twist, Miura-ori
 rule); instances build (replay + grounding to token actions, compound steps included);
-the fish, whose two rabbit ears do not ground yet, is a strict expected failure.
+the fish's two rabbit ears ground as two token actions.
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ from shapely import MultiLineString
 
 from fold_env.cp import canonicalize, load
 from fold_env.sim.program import run_line_program
-from fold_env.tasks.build import TaskBuildError, build_instance
+from fold_env.tasks.build import build_instance
 from fold_env.tasks.symmetry import SYMMETRY_NAMES, transform_program
 from fold_env.tasks.types import Category
 
@@ -188,24 +188,12 @@ def test_masu_blank_keeps_its_walls_flat() -> None:
 
 
 # ----------------------------------------------------------------------------- build
-FISH_GROUNDING = (
-    "fish step 9 (both rabbit ears in one collapse) has no token grounding yet: the ears "
-    "join only through paper corners, where completion does not spread, and rabbit_ear from "
-    "an ear crease exhausts its search budget"
-)
-
-
 def _build_cases() -> list:  # type: ignore[type-arg]
     cases = []
     for name in MODULES:
         cat = category(name)
         for k in (0, len(cat.settings()) - 1):
-            marks = (
-                [pytest.mark.xfail(raises=TaskBuildError, strict=True, reason=FISH_GROUNDING)]
-                if name == "fish"
-                else []
-            )
-            cases.append(pytest.param(name, k, marks=marks, id=f"{name}-{k}"))
+            cases.append(pytest.param(name, k, id=f"{name}-{k}"))
     return cases
 
 
