@@ -189,7 +189,7 @@ def test_every_setting_folds_under_every_symmetry(symmetry: str) -> None:
         _check_symmetric(key, symmetry)
 
 
-GROUNDING_LIMIT_S = 240
+GROUNDING_LIMIT_S = 30
 
 
 def _build_reference(out: Queue) -> None:  # type: ignore[type-arg]

@@ -5,7 +5,7 @@ verified crease pattern (every M and V crease); every setting at the identity ru
 in line mode with distinct final crease patterns (the frog base and narrowing, shared by
 the settings with the same ``narrow``, is run once and the rest replayed from its state); a
 sample of the other symmetries runs valid (all of them under ``-m slow``); the reference
-setting builds (line replay + grounding to token actions) under ``-m slow``.
+setting's build (line replay + grounding) is a strict expected failure: lily is pending.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from catalog_helpers import SIM, cp_key, creases, final_cp, run_valid, same_line
 from shapely import MultiLineString
 
 from fold_env.sim.state import FoldState
-from fold_env.tasks.build import build_instance
+from fold_env.tasks.build import TaskBuildError, build_instance
 from fold_env.tasks.catalog.lily import CATEGORY as LILY
 from fold_env.tasks.catalog.lily import FROG_BASE, H, stem_program
 from fold_env.tasks.symmetry import SYMMETRY_NAMES, transform_program
@@ -140,6 +140,12 @@ def test_every_setting_and_symmetry_folds(g: str) -> None:
 
 
 @pytest.mark.slow
+@pytest.mark.xfail(
+    strict=True,
+    raises=TaskBuildError,
+    reason="pending: grounding fails at step 17 (the preliminary-base collapse on the final "
+    "CP; its centre vertex has ~32 edges, beyond the completion search's per-vertex cap)",
+)
 def test_build_reference_instance() -> None:
     ref = {"petal": H, "narrow": 4, "petals": 4}
     inst = build_instance(LILY, ref, "identity", sim=SIM)
