@@ -100,24 +100,17 @@ def global_features(
     )
 
 
-def padded_observation(
-    task: EnvTask,
-    state: FoldState,
-    spec: SpaceSpec,
-    action_mask: np.ndarray,
-    elapsed: int,
-    t_max: int | None,
+def pad_graph(
+    nodes: np.ndarray, edges: np.ndarray, links: np.ndarray, spec: SpaceSpec
 ) -> dict[str, np.ndarray]:
-    """The ``Origami-v0`` observation (a flat Dict padded to the caps)."""
-    cp = task.cp
-    n_v, n_e = cp.n_vertices, cp.n_edges
-    nodes, edges = node_edge_features(task, state, spec)
+    """Node/edge feature rows and edge endpoints padded to the caps, with their masks."""
+    n_v, n_e = len(nodes), len(edges)
     node_feats = np.zeros((spec.n_max, nodes.shape[1]), dtype=np.float32)
     node_feats[:n_v] = nodes
     edge_feats = np.zeros((spec.e_max, edges.shape[1]), dtype=np.float32)
     edge_feats[:n_e] = edges
     edge_index = np.zeros((spec.e_max, 2), dtype=np.int64)
-    edge_index[:n_e] = cp.edges_vertices
+    edge_index[:n_e] = links
     node_mask = np.zeros(spec.n_max, dtype=np.int8)
     node_mask[:n_v] = 1
     edge_mask = np.zeros(spec.e_max, dtype=np.int8)
@@ -128,6 +121,21 @@ def padded_observation(
         "edge_index": edge_index,
         "node_mask": node_mask,
         "edge_mask": edge_mask,
+    }
+
+
+def padded_observation(
+    task: EnvTask,
+    state: FoldState,
+    spec: SpaceSpec,
+    action_mask: np.ndarray,
+    elapsed: int,
+    t_max: int | None,
+) -> dict[str, np.ndarray]:
+    """The ``Origami-v0`` observation (a flat Dict padded to the caps)."""
+    nodes, edges = node_edge_features(task, state, spec)
+    return {
+        **pad_graph(nodes, edges, task.cp.edges_vertices, spec),
         "global": global_features(task, state, spec, elapsed, t_max),
         "goal_tokens": np.array(task.goal_tokens, dtype=np.int64),
         "action_mask": np.asarray(action_mask, dtype=np.int8).copy(),

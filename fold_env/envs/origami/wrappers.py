@@ -23,6 +23,7 @@ from gymnasium import spaces
 from gymnasium.spaces import GraphInstance
 
 from .masks import action_table
+from .observation import pad_graph
 from .specs import SpaceSpec
 
 __all__ = [
@@ -135,24 +136,9 @@ class JsonActions(gym.Wrapper, gym.utils.RecordConstructorArgs):
 def graph_to_padded(obs: dict[str, Any], spec: SpaceSpec) -> dict[str, np.ndarray]:
     """A graph-view observation as the padded Dict of the same caps (fresh arrays)."""
     g: GraphInstance = obs["graph"]
-    n_v, n_e = len(g.nodes), len(g.edges)
-    spec.check_fits(n_v, n_e, "observation")
-    node_feats = np.zeros((spec.n_max, g.nodes.shape[1]), dtype=np.float32)
-    node_feats[:n_v] = g.nodes
-    edge_feats = np.zeros((spec.e_max, g.edges.shape[1]), dtype=np.float32)
-    edge_feats[:n_e] = g.edges
-    edge_index = np.zeros((spec.e_max, 2), dtype=np.int64)
-    edge_index[:n_e] = g.edge_links
-    node_mask = np.zeros(spec.n_max, dtype=np.int8)
-    node_mask[:n_v] = 1
-    edge_mask = np.zeros(spec.e_max, dtype=np.int8)
-    edge_mask[:n_e] = 1
+    spec.check_fits(len(g.nodes), len(g.edges), "observation")
     return {
-        "node_feats": node_feats,
-        "edge_feats": edge_feats,
-        "edge_index": edge_index,
-        "node_mask": node_mask,
-        "edge_mask": edge_mask,
+        **pad_graph(g.nodes, g.edges, g.edge_links, spec),
         "global": np.array(obs["global"], dtype=np.float32),
         "goal_tokens": np.array(obs["goal_tokens"], dtype=np.int64),
         "action_mask": np.array(obs["action_mask"], dtype=np.int8),
