@@ -12,47 +12,21 @@ from importlib import import_module
 
 import numpy as np
 import pytest
+from catalog_helpers import SIM, cp_key, final_cp, run_valid
 from shapely import Polygon, unary_union
 from shapely.affinity import scale, translate
 
-from fold_env.cp import CreasePattern, canonicalize
-from fold_env.sim.level0 import Level0Sim
-from fold_env.sim.program import ProgramRun, run_line_program
+from fold_env.sim.program import run_line_program
 from fold_env.sim.state import FoldState
 from fold_env.tasks.build import build_instance
 from fold_env.tasks.symmetry import SYMMETRY_NAMES, transform_program
 from fold_env.tasks.types import Category
 
 MODULES = ("tulip", "sailboat")
-SIM = Level0Sim()
 
 
 def category(name: str) -> Category:
     return import_module(f"fold_env.tasks.catalog.{name}").CATEGORY
-
-
-def run_valid(steps, label: str) -> ProgramRun:  # type: ignore[no-untyped-def]
-    run = run_line_program(steps, sim=SIM)
-    if not run.valid:
-        k = run.failed_step
-        r = run.results[k]
-        raise AssertionError(
-            f"{label}: step {k} ({steps[k].op} {steps[k].note}) {r.reason}: {r.info['attribution']}"
-        )
-    return run
-
-
-def final_cp(state: FoldState) -> CreasePattern:
-    return state.cp.replace(edges_assignment=state.z.tolist(), edges_foldAngle=state.alpha)
-
-
-def cp_key(cp: CreasePattern) -> tuple[bytes, bytes, tuple[str, ...]]:
-    c = canonicalize(cp)[0]
-    return (
-        np.round(c.vertices_coords, 7).tobytes(),
-        c.edges_vertices.tobytes(),
-        tuple(c.edges_assignment.tolist()),
-    )
 
 
 def silhouette(state: FoldState) -> Polygon:
