@@ -47,12 +47,13 @@ CATEGORY_MODULES: tuple[str, ...] = (
     # complex
     "crane",
     "twist_tessellation",
-    "box_pleat_insect",
 )
 
 
 #: Written, not yet in the suite: module name → why (see the module docstring above).
 PENDING_MODULES: dict[str, str] = {
+    "box_pleat_insect": "grounding fails at step 13 (the one collapse of the generated "
+    "box-pleated base): no token action, single or split, reproduces it",
     "dragon": "grounding stalls at the blintzed bird base's front petal fold: no single token "
     "action reproduces it and the split search on the final CP runs for over 15 minutes",
     "lily": "grounding fails at step 17 (the preliminary-base collapse on the final CP): the "
