@@ -40,8 +40,6 @@ CATEGORY_MODULES: tuple[str, ...] = (
     "fish",
     "masu_box",
     "square_twist",
-    "miura_ori",
-    "box_pleat_relief",
     "tulip",
     "sailboat",
     # complex
@@ -52,6 +50,11 @@ CATEGORY_MODULES: tuple[str, ...] = (
 
 #: Written, not yet in the suite: module name → why (see the module docstring above).
 PENDING_MODULES: dict[str, str] = {
+    "miura_ori": "the OOD setting nx=5,ny=4,shear=0.55 does not ground (step 9, the final "
+    "collapse), so not every instance verifies",
+    "box_pleat_relief": "the setting columns=double,rows=triple,rows_dir=r does not ground "
+    "(step 11, the collapse) since the smallest-sub-completion change, so not every instance "
+    "verifies",
     "box_pleat_insect": "grounding fails at step 13 (the one collapse of the generated "
     "box-pleated base): no token action, single or split, reproduces it",
     "dragon": "grounding stalls at the blintzed bird base's front petal fold: no single token "

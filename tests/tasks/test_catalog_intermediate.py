@@ -21,7 +21,7 @@ from shapely import MultiLineString
 
 from fold_env.cp import canonicalize, load
 from fold_env.sim.program import run_line_program
-from fold_env.tasks.build import build_instance
+from fold_env.tasks.build import TaskBuildError, build_instance
 from fold_env.tasks.symmetry import SYMMETRY_NAMES, transform_program
 from fold_env.tasks.types import Category
 
@@ -188,12 +188,25 @@ def test_masu_blank_keeps_its_walls_flat() -> None:
 
 
 # ----------------------------------------------------------------------------- build
+#: Settings that do not ground yet (their categories are pending in the registry).
+PENDING = {
+    "miura_ori": "pending: nx=5,ny=4,shear=0.55 does not ground (step 9, the collapse)",
+    "box_pleat_relief": "pending: columns=double,rows=triple,rows_dir=r does not ground "
+    "(step 11, the collapse)",
+}
+
+
 def _build_cases() -> list:  # type: ignore[type-arg]
     cases = []
     for name in MODULES:
         cat = category(name)
         for k in (0, len(cat.settings()) - 1):
-            cases.append(pytest.param(name, k, id=f"{name}-{k}"))
+            marks = (
+                [pytest.mark.xfail(strict=True, raises=TaskBuildError, reason=PENDING[name])]
+                if name in PENDING and k == len(cat.settings()) - 1
+                else []
+            )
+            cases.append(pytest.param(name, k, marks=marks, id=f"{name}-{k}"))
     return cases
 
 
