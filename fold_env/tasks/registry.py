@@ -77,9 +77,12 @@ def all_categories() -> tuple[Category, ...]:
 
 
 def get_category(name: str) -> Category:
-    """The category called ``name`` (``KeyError`` lists the known names)."""
+    """The category called ``name``, in the suite or pending (``KeyError`` lists the known
+    names)."""
     for c in all_categories():
         if c.name == name:
             return c
+    if name in PENDING_MODULES:  # written but not in the suite: still buildable by name
+        return import_module(f"{__package__}.catalog.{name}").CATEGORY
     known = ", ".join(c.name for c in all_categories())
     raise KeyError(f"unknown category {name!r}; known: {known}")
