@@ -26,78 +26,12 @@ from fold_env.sim.program import folded_image, run_line_program
 from fold_env.sim.reasons import Reason
 from fold_env.sim.state import FoldState
 from fold_env.sim.verify import verify_state
+from fold_env.tasks.catalog._bases import BIRD_BASE, PRECREASES, PRELIMINARY, SOUTH, SW, C, W
 
-R2 = float(np.sqrt(2))
-C = (0.5, 0.5)
-# Midline points at distance 1 − √2/2 from the centre, and the hinge's diagonal points.
-W, SOUTH = (R2 / 2 - 0.5, 0.5), (0.5, R2 / 2 - 0.5)
-E, N = (1.5 - R2 / 2, 0.5), (0.5, 1.5 - R2 / 2)
-SW, NE = (R2 / 4, R2 / 4), (1 - R2 / 4, 1 - R2 / 4)
-
-PRECREASES = [
-    S("precrease", ((0, 0), (1, 1)), moving=(1, 0)),
-    S("precrease", ((0, 1), (1, 0)), moving=(1, 1)),
-    S("precrease", ((0, 0.5), (1, 0.5)), moving=(0.5, 1)),
-    S("precrease", ((0.5, 0), (0.5, 1)), moving=(1, 0.5)),
-]
-# The preliminary base (models.md §1b): V the diagonal (0,1)–(1,0), M both midlines, the
-# diagonal (0,0)–(1,1) stays flat; the quadrant at (0,0) stays in place, in front.
-PRELIMINARY = S(
-    "collapse",
-    creases=(((0, 1), (1, 0), "V"), ((0, 0.5), (1, 0.5), "M"), ((0.5, 0), (0.5, 1), "M")),
-    hold=(0.3, 0.1),
-)
-FRONT_PREP = [
-    # Kite folds of the front flap's lower edges to the centre line, then the top triangle.
-    S("precrease", ((0, 0), W), moving=(0.02, 0.3), scope="flap", flap=(0.02, 0.3)),
-    S("precrease", ((0, 0), SOUTH), moving=(0.3, 0.02), scope="flap", flap=(0.3, 0.02)),
-    S("precrease", (W, SOUTH), moving=(0.45, 0.4), scope="flap", flap=(0.45, 0.4)),
-]
-
-
-def petal(
-    tip: tuple[float, float],
-    a: tuple[float, float],
-    b: tuple[float, float],
-    mid: tuple[float, float],
-    hold: tuple[float, float],
-) -> S:
-    """Petal fold of the flap whose tip is paper corner ``tip``: its kite creases tip→a,
-    tip→b and their mirror copies in the layers behind (from the neighbouring corners)
-    fold M, the hinge a–mid–b folds V, the outer midline pieces (edge→a, edge→b) unfold."""
-    ta, tb = (tip[0], 1 - tip[1]), (1 - tip[0], tip[1])  # the corners beside the tip
-    ea, eb = (tip[0], 0.5), (0.5, tip[1])  # the midlines' ends on the tip's edges
-    return S(
-        "collapse",
-        creases=(
-            (tip, a, "M"),
-            (ta, a, "M"),
-            (tip, b, "M"),
-            (tb, b, "M"),
-            (a, mid, "V"),
-            (mid, b, "V"),
-            (ea, a, "F"),
-            (eb, b, "F"),
-        ),
-        hold=hold,
-    )
-
-
-FRONT_PETAL = petal((0, 0), W, SOUTH, SW, hold=(0.9, 0.8))
-BACK_PREP = [
-    S("precrease", ((1, 1), E), moving=(0.98, 0.7), scope="flap", flap=(0.98, 0.7)),
-    S("precrease", ((1, 1), N), moving=(0.7, 0.98), scope="flap", flap=(0.7, 0.98)),
-]
-BACK_PETAL = petal((1, 1), E, N, NE, hold=(0.3, 0.1))
-BIRD_BASE = [
-    *PRECREASES,
-    PRELIMINARY,
-    *FRONT_PREP,
-    FRONT_PETAL,
-    S("turn_over"),
-    *BACK_PREP,  # the back's hinge was precreased with the front's top triangle
-    BACK_PETAL,
-]
+# The bird base of models.md C1, as the complex categories use it (one copy, in _bases).
+FRONT_PREP = list(BIRD_BASE[5:8])  # kite folds and the top triangle of the front flap
+FRONT_PETAL = BIRD_BASE[8]
+assert FRONT_PETAL.op == "collapse" and BIRD_BASE[9].op == "turn_over"
 
 
 def checked(program: list[S], start: FoldState | None = None):  # type: ignore[no-untyped-def]
