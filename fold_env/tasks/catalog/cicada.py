@@ -10,8 +10,8 @@ Parameters: ``wing`` — the wings' angle away from the reference's 22.5° below
 horizontal (degrees; positive turns them towards the body's axis); ``head`` — the height, as a fraction
 of the triangle's height, of the first head fold (5/8 in the reference); ``band`` — how
 much higher the second layer is folded (as a fraction of the height; 1/8 in the
-reference). 4 × 3 × 3 = 36 settings; OOD: the closest-held wings (+8°, range extrapolation)
-never appear in training (9 settings, 25 %).
+reference). 4 × 3 × 4 = 48 settings; OOD: the closest-held wings (+8°, range extrapolation)
+never appear in training (12 settings, 25 %).
 """
 
 from __future__ import annotations
@@ -67,7 +67,11 @@ CATEGORY = Category(
             },
         ),
         Param("head", (0.625, 0.6, 0.65), words={0.6: "a big head", 0.65: "a small head"}),
-        Param("band", (0.125, 0.1, 0.15), words={0.1: "a thin band", 0.15: "a wide band"}),
+        Param(
+            "band",
+            (0.125, 0.1, 0.15, 0.175),
+            words={0.1: "a thin band", 0.15: "a wide band", 0.175: "a very wide band"},
+        ),
     ),
     program=program,
     ood_doc="wing = +8° (wings turned closer to the body than any in training) is held out.",

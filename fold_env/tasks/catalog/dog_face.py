@@ -6,8 +6,8 @@ point behind. 4 steps, ops V and M, flat.
 
 Parameters: ``ear`` — where the ear creases meet the long edge (distance from its middle,
 along it); ``tilt`` — the ears' angle away from the 22.5° family's line (degrees);
-``chin`` — how far down the chin is folded behind. 5 × 3 × 2 = 30 settings; OOD: the
-widest ears (ear = 0.33, range extrapolation) never appear in training (6 settings, 20 %).
+``chin`` — how far down the chin is folded behind. 5 × 3 × 3 = 45 settings; OOD: the
+widest ears (ear = 0.33, range extrapolation) never appear in training (9 settings, 20 %).
 """
 
 from __future__ import annotations
@@ -55,7 +55,7 @@ CATEGORY = Category(
             },
         ),
         Param("tilt", (0.0, 5.0, -5.0), words={5.0: "ears turned out", -5.0: "ears turned in"}),
-        Param("chin", (0.25, 0.3), words={0.3: "a long chin"}),
+        Param("chin", (0.25, 0.3, 0.2), words={0.3: "a long chin", 0.2: "a short chin"}),
     ),
     program=program,
     ood_doc="ear = 0.33 (ears wider than any in training) is held out.",

@@ -11,8 +11,8 @@ Parameters: ``inset1`` — how far short of the centre the first blintz brings t
 (the crease x + y = 1/2 − inset1 at corner (0, 0); 0 in the reference); ``inset2`` — the
 same for the second blintz (the crease x = 1/4 − inset2 at the left; 0 in the reference);
 ``book`` — whether the book folds are precreased (the reference does; without them the
-model is one step from a flat "salt cellar"). 4 × 3 × 2 = 24 settings; OOD: the largest
-first inset (0.09, range extrapolation) never appears in training (6 settings, 25 %).
+model is one step from a flat "salt cellar"). 4 × 4 × 2 = 32 settings; OOD: the largest
+first inset (0.09, range extrapolation) never appears in training (8 settings, 25 %).
 """
 
 from __future__ import annotations
@@ -67,8 +67,12 @@ CATEGORY = Category(
         ),
         Param(
             "inset2",
-            (0.0, 0.02, 0.04),
-            words={0.02: "with slightly short inner flaps", 0.04: "with short inner flaps"},
+            (0.0, 0.02, 0.04, 0.06),
+            words={
+                0.02: "with slightly short inner flaps",
+                0.04: "with short inner flaps",
+                0.06: "with very short inner flaps",
+            },
         ),
         Param("book", (True, False), words={False: "without the book folds"}),
     ),

@@ -20,8 +20,8 @@ Parameters: ``door`` — the cupboard doors' width d (1/4 in the reference, the 
 meeting at the centre; narrower doors leave a gap and a lower roof); ``fold`` — the height
 h of the first fold (1/2 in the reference; lower or higher makes the two layers of the
 house unequal); ``centre`` — whether the centre line is precreased (the reference does).
-5 × 3 × 2 = 30 settings; OOD: the narrowest doors (0.15, range extrapolation) never appear
-in training (6 settings, 20 %).
+5 × 4 × 2 = 40 settings; OOD: the narrowest doors (0.15, range extrapolation) never appear
+in training (8 settings, 20 %).
 """
 
 from __future__ import annotations
@@ -86,7 +86,11 @@ CATEGORY = Category(
                 0.15: "with very narrow walls",
             },
         ),
-        Param("fold", (0.5, 0.45, 0.55), words={0.45: "a low house", 0.55: "a tall house"}),
+        Param(
+            "fold",
+            (0.5, 0.45, 0.55, 0.4),
+            words={0.45: "a low house", 0.55: "a tall house", 0.4: "a very low house"},
+        ),
         Param("centre", (True, False), words={False: "without the centre crease"}),
     ),
     program=program,

@@ -13,8 +13,8 @@ Parameters: ``horn`` — the horns' angle away from the reference's 22.5° to th
 lies (the paper line x + y = 1 + brim; 3/4 in the reference, the point's tip reaching the
 centre line); ``back`` — how the back point is finished: folded up behind along the centre
 line (the reference) or left hanging down (a shorter program, as in diagrams that tuck it
-in later). 4 × 3 × 2 = 24 settings; OOD: the most upright horns (+9°, range extrapolation)
-never appear in training (6 settings, 25 %).
+in later). 4 × 4 × 2 = 32 settings; OOD: the most upright horns (+9°, range extrapolation)
+never appear in training (8 settings, 25 %).
 """
 
 from __future__ import annotations
@@ -88,8 +88,12 @@ CATEGORY = Category(
         ),
         Param(
             "brim",
-            (0.75, 0.7, 0.8),
-            words={0.7: "with the brim folded deep", 0.8: "with the brim folded shallow"},
+            (0.75, 0.7, 0.8, 0.85),
+            words={
+                0.7: "with the brim folded deep",
+                0.8: "with the brim folded shallow",
+                0.85: "with a narrow brim",
+            },
         ),
         Param("back", ("up", "down"), words={"down": "with the back point left down"}),
     ),
