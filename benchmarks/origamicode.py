@@ -1,6 +1,6 @@
 """OrigamiCode at full scale: verify every instance, generate the default dataset.
 
-    python benchmarks/origamicode.py verify [--workers 2] [--write]
+    python benchmarks/origamicode.py verify [--workers 2] [--log L.jsonl [--resume]] [--write]
     python benchmarks/origamicode.py data [--workers 2] [--transitions 76000] [--write]
 
 ``verify`` builds and replays every instance of the suite (as ``learn2fold tasks verify``
@@ -15,7 +15,9 @@ per-kind validity and reasons tables into ``docs/dataset.md`` and the time into
 from __future__ import annotations
 
 import argparse
+import json
 import re
+import subprocess
 import sys
 import tempfile
 import time
@@ -31,7 +33,7 @@ from fold_env.cp.io.atomic import atomic_write_text
 from fold_env.dataengine.engine import DataConfig, generate
 from fold_env.tasks import all_categories, list_instances
 from fold_env.tasks.prompts import test_prompts
-from fold_env.tasks.verify import verify_suite
+from fold_env.tasks.verify import InstanceReport, verify_suite
 
 DATASET_DOC = Path(__file__).resolve().parents[1] / "docs" / "dataset.md"
 DATASET_HEADER = """# OrigamiCode dataset statistics
@@ -52,24 +54,65 @@ def _dataset_section(name: str, body: str) -> None:
     atomic_write_text(DATASET_DOC, text)
 
 
+def _commit() -> str:
+    """The checked-out commit (with ``+dirty`` when the tree has changes), for the log."""
+    root = Path(__file__).resolve().parents[1]
+    try:
+        head = subprocess.run(
+            ["git", "rev-parse", "--short", "HEAD"], cwd=root, capture_output=True, text=True
+        ).stdout.strip()
+        dirty = subprocess.run(
+            ["git", "status", "--porcelain", "--untracked-files=no"],
+            cwd=root,
+            capture_output=True,
+            text=True,
+        ).stdout.strip()
+    except OSError:
+        return "unknown"
+    return (head or "unknown") + ("+dirty" if dirty else "")
+
+
+def _read_log(path: str) -> dict[str, tuple[str, InstanceReport]]:
+    """Records of an earlier run: id → (commit, report); the last record of an id wins."""
+    out: dict[str, tuple[str, InstanceReport]] = {}
+    if not Path(path).exists():
+        return out
+    for line in Path(path).read_text().splitlines():
+        if line.strip():
+            rec = json.loads(line)
+            commit = rec.pop("commit", "unknown")
+            out[rec["id"]] = (commit, InstanceReport(**rec))
+    return out
+
+
 def run_verify(args: argparse.Namespace) -> int:
-    ids = list_instances()
+    ids = list_instances(category=args.category) if args.category else list_instances()
     population = len(ids)
     if args.sample and args.sample < len(ids):
         import random
 
         ids = sorted(random.Random(args.seed).sample(ids, args.sample), key=ids.index)
+    commit = _commit()
+    done = _read_log(args.log) if args.log and args.resume else {}
+    todo = [i for i in ids if i not in done]
     t0 = time.perf_counter()
-    reps = []
-    for k, r in enumerate(verify_suite(ids, workers=args.workers)):
-        reps.append(r)
+    fresh: dict[str, InstanceReport] = {}
+    for k, r in enumerate(verify_suite(todo, workers=args.workers)):
+        fresh[r.id] = r
+        if args.log:  # one JSON line per instance, so a long run can stop and resume
+            with open(args.log, "a") as fh:
+                fh.write(json.dumps({"commit": commit, **r.to_dict()}) + "\n")
         if k % 200 == 0:
-            print(f"{k}/{len(ids)} {time.perf_counter() - t0:.0f} s", file=sys.stderr)
+            print(f"{k}/{len(todo)} {time.perf_counter() - t0:.0f} s", file=sys.stderr)
     wall = time.perf_counter() - t0
+    reps = [fresh[i] if i in fresh else done[i][1] for i in ids]
+    commits = Counter(commit if i in fresh else done[i][0] for i in ids)
     rows = []
     tier_rows: dict[str, Counter] = defaultdict(Counter)
     for cat in all_categories():
         rs = [r for r in reps if r.category == cat.name]
+        if not rs:
+            continue
         ok = [r for r in rs if r.ok]
         keys = {r.key for r in ok}
         steps = [r.steps for r in ok] or [0]
@@ -109,16 +152,24 @@ def run_verify(args: argparse.Namespace) -> int:
         f"{len(reps) - len(failed) - distinct} duplicates removed; {len(prompts)} test prompts "
         f"(target 3,840), {min(1150, len(prompts))} validation prompts.\n"
         + "".join(f"\n- FAIL `{r.id}`: {r.reason}: {r.message}" for r in failed[:30])
+        + (
+            "\n\nRecords by commit (a resumed run reuses earlier records): "
+            + ", ".join(f"`{c}` {n}" for c, n in commits.most_common())
+            + "."
+            if len(commits) > 1 or done
+            else f"\n\nAll records from commit `{commit}`."
+        )
     )
     print(body)
     if args.write:
         _dataset_section("Suite", body)
         write_section(
             "OrigamiCode verification",
-            f"| instances (of {population}) | valid | distinct | workers | wall s | s/instance |\n"
-            f"|---|---|---|---|---|---|\n"
-            f"| {len(reps)} | {len(reps) - len(failed)} | {distinct} | {args.workers} | "
-            f"{wall:.0f} | {wall * args.workers / max(1, len(reps)):.2f} |",
+            f"| instances (of {population}) | valid | distinct | verified this run | workers "
+            f"| wall s this run | s/instance (sum of per-instance times / instances) |\n"
+            f"|---|---|---|---|---|---|---|\n"
+            f"| {len(reps)} | {len(reps) - len(failed)} | {distinct} | {len(fresh)} | "
+            f"{args.workers} | {wall:.0f} | {sum(r.seconds for r in reps) / max(1, len(reps)):.2f} |",
             command=f"python benchmarks/origamicode.py verify --workers {args.workers}"
             + (f" --sample {args.sample} --seed {args.seed}" if args.sample else "")
             + " --write",
@@ -175,6 +226,9 @@ def main() -> int:
     v.add_argument("--workers", type=int, default=2)
     v.add_argument("--sample", type=int, default=0, help="verify a seeded sample (0: all)")
     v.add_argument("--seed", type=int, default=0)
+    v.add_argument("--category", help="only this category")
+    v.add_argument("--log", help="append one JSON line per verified instance to this file")
+    v.add_argument("--resume", action="store_true", help="skip ids already in --log")
     v.add_argument("--write", action="store_true")
     v.set_defaults(run=run_verify)
     d = sub.add_parser("data")
