@@ -96,3 +96,54 @@ def test_step_on_disconnected_lines_grounds_to_several_actions(name: str, settin
 def test_instances_verify(name: str, setting: dict, symmetry: str) -> None:
     rep = verify_instance(instance_id(name, setting, symmetry))
     assert rep.ok, rep.message
+
+
+def test_frog_base_preliminary_collapse_is_not_the_least_cost_completion() -> None:
+    """Why the traditional frog (and the lily, which starts from the same base) does not
+    ground (docs/design/compound-completion.md, "Limits"): on the frog base's final CP the
+    preliminary base's midlines are against their labels (the squash unfolds each spine,
+    the petal fold folds it V: M → F → V), so a sub-collapse that folds one midline half V
+    instead costs less, is flat at every vertex, has the collapse signature and refolds.
+    Under the minimal-change rule no token collapse reproduces step 9; the search also
+    stops at the centre vertex (16 edges) before it gets that far. A rule that grounds the
+    step must change these facts, and this test with them."""
+    from fold_env.cp.canonical import canonicalize
+    from fold_env.sim.completion import SIGNATURES, SearchLimits, _Search, changes_between
+    from fold_env.sim.compound import edges_on_segment, refold
+    from fold_env.sim.episode import refine_state
+    from fold_env.sim.ground import _reindex
+    from fold_env.tasks.catalog._bases import FROG_BASE
+
+    run = run_line_program(list(FROG_BASE))
+    assert run.valid
+    last = run.final
+    final = last.cp.replace(edges_assignment=last.z.tolist(), edges_foldAngle=last.alpha)
+    cp, m = canonicalize(final)
+    k = next(i for i, s in enumerate(FROG_BASE) if s.note == "collapse to the preliminary base")
+    before = _reindex(refine_state(run.states[k], final), cp, m)
+    target = _reindex(refine_state(run.states[k + 1], final), cp, m)
+
+    def fold(segments: list[tuple[tuple[float, float], tuple[float, float], float]]):
+        alpha = before.alpha.copy()
+        for p, q, x in segments:
+            alpha[edges_on_segment(before, p, q)] = x
+        return alpha
+
+    c, v, mt = (0.5, 0.5), 180.0, -180.0
+    prelim = fold([((0, 1), (1, 0), v), ((0, 0.5), (1, 0.5), mt), ((0.5, 0), (0.5, 1), mt)])
+    assert (prelim == target.alpha).all()
+    sub = fold([((0, 1), (1, 0), v), (c, (0.5, 0), mt), (c, (1, 0.5), v)])
+    seed = int(edges_on_segment(before, c, (1, 0))[0])
+    search = _Search(before, Op.COLLAPSE, seed, 0, SearchLimits(), True)
+
+    def cost(alpha: np.ndarray) -> int:
+        return sum(search.cost[e][float(alpha[e])] for e in np.flatnonzero(alpha != before.alpha))
+
+    assert cost(sub) < cost(prelim)
+    for alpha in (prelim, sub):
+        change = changes_between(before, alpha)
+        assert SIGNATURES[Op.COLLAPSE](change)
+        root = int(cp.edges_faces[seed, 0])
+        assert refold(before, alpha, root=root, hinges=np.asarray(change.edges)).valid
+    out = complete(before, seed, Op.COLLAPSE, Side.LEFT)
+    assert not out.valid and "cap" in (out.attribution.message if out.attribution else "")

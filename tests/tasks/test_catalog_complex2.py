@@ -1,5 +1,6 @@
 """Complex-tier OrigamiCode categories, second batch: the traditional frog (frog base +
 narrowing) and the box-pleated insect (generated box-pleated pattern, precrease + collapse).
+Both are pending (their reference builds are strict expected failures, the rest runs).
 
 Every setting folds validly in line mode, the frog base reproduces models.md §1b's frog
 base crease for crease, the box-pleated patterns lie on the 16-grid, settings give
@@ -20,16 +21,13 @@ from fold_env.cp.canonical import apply_symmetry
 from fold_env.sim.program import ProgramRun, run_line_program
 from fold_env.sim.state import FoldState
 from fold_env.tasks.build import TaskBuildError, build_instance, setting_key
-from fold_env.tasks.catalog import box_pleat_insect
+from fold_env.tasks.catalog import box_pleat_insect, traditional_frog
 from fold_env.tasks.catalog._bases import FROG_BASE
 from fold_env.tasks.symmetry import SYMMETRY_NAMES, transform_program
 from fold_env.tasks.types import Category
 
 CATEGORIES: dict[str, Category] = {
-    # the traditional frog is pending (fold_env.tasks.registry.PENDING_MODULES): only its
-    # failing base is tested, as a strict expected failure, below
-    c.CATEGORY.name: c.CATEGORY
-    for c in (box_pleat_insect,)
+    c.CATEGORY.name: c.CATEGORY for c in (traditional_frog, box_pleat_insect)
 }
 
 R, H = np.sqrt(2) / 4, 0.5
@@ -141,17 +139,6 @@ def symmetry_cases() -> list[object]:
         for k, g in enumerate(SYMMETRY_NAMES[1:]):
             s = settings[(k * 7 + 3) % len(settings)]
             case = (name, setting_key(s), g)
-            if name == "traditional_frog" and g not in ("flip_antidiag",):
-                # Known failure: the squashes' layer order (the solver's first solution)
-                # depends on face numbering, so under these symmetries the second petal
-                # fold finds no order. Needs a symmetry-equivariant choice in Level-0.
-                case = pytest.param(
-                    *case,
-                    marks=pytest.mark.xfail(
-                        strict=True,
-                        reason=("frog base squash layer order not symmetry-equivariant in Level-0"),
-                    ),
-                )
             out.append(case)
     return out
 
@@ -181,12 +168,6 @@ def _on(p: np.ndarray, q: np.ndarray, a: tuple, b: tuple) -> bool:
     )
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=AssertionError,
-    reason="pending: the frog base program has no layer order at step 20 (second petal fold) "
-    "since squashes' free layer pairs are decided canonically",
-)
 def test_frog_base_reproduces_the_reference_crease_for_crease() -> None:
     run = frog_base("identity")
     assert run.valid
@@ -228,13 +209,29 @@ def test_box_pleat_creases_lie_on_the_16_grid() -> None:
             assert abs(off - round(off)) < 1e-7
 
 
+#: Both categories are pending (fold_env.tasks.registry.PENDING_MODULES): their reference
+#: builds are strict expected failures, with the step where grounding stops.
+_BUILD_PENDING = {
+    "box_pleat_insect": "the box-pleated insect's collapse (step 13) has no token grounding yet",
+    # docs/design/compound-completion.md, "Limits": on the frog base's final CP the
+    # preliminary base is not the minimal-change completion of any seed (its midlines end
+    # V, the preliminary base folds them M), and the centre vertex (16 edges) is past the
+    # search's per-vertex cap.
+    "traditional_frog": "the preliminary-base collapse (step 9) has no token grounding on "
+    "the frog base's final CP",
+}
+
+
 @pytest.mark.slow
-@pytest.mark.xfail(
-    strict=True,
-    raises=TaskBuildError,
-    reason="pending: the box-pleated insect's collapse (step 13) has no token grounding yet",
+@pytest.mark.parametrize(
+    "name",
+    [
+        pytest.param(
+            n, marks=pytest.mark.xfail(strict=True, raises=TaskBuildError, reason=_BUILD_PENDING[n])
+        )
+        for n in sorted(CATEGORIES)
+    ],
 )
-@pytest.mark.parametrize("name", sorted(CATEGORIES))
 def test_build_instance_grounds_the_reference_setting(name: str) -> None:
     cat = CATEGORIES[name]
     inst = build_instance(cat, cat.settings()[0], "identity")

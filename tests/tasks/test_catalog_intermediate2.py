@@ -19,8 +19,9 @@ from shapely import MultiLineString
 
 from fold_env.sim.state import FoldState
 from fold_env.tasks.build import TaskBuildError, build_instance
+from fold_env.tasks.catalog._bases import FROG_BASE
 from fold_env.tasks.catalog.lily import CATEGORY as LILY
-from fold_env.tasks.catalog.lily import FROG_BASE, H, stem_program
+from fold_env.tasks.catalog.lily import H, stem_program
 from fold_env.tasks.symmetry import SYMMETRY_NAMES, transform_program
 
 R4 = float(np.sqrt(2)) / 4
@@ -143,8 +144,10 @@ def test_every_setting_and_symmetry_folds(g: str) -> None:
 @pytest.mark.xfail(
     strict=True,
     raises=TaskBuildError,
-    reason="pending: grounding fails at step 17 (the preliminary-base collapse on the final "
-    "CP; its centre vertex has ~32 edges, beyond the completion search's per-vertex cap)",
+    reason="pending: grounding fails at step 17 (the preliminary-base collapse): on the final "
+    "CP it is not the least-cost completion of any seed (the frog base's midlines end V, "
+    "tests/sim/test_grounding_cases.py), and the centre vertex (32 edges) is past the "
+    "completion search's per-vertex cap",
 )
 def test_build_reference_instance() -> None:
     ref = {"petal": H, "narrow": 4, "petals": 4}

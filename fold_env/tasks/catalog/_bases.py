@@ -124,29 +124,28 @@ SQUASH_PRECREASES: tuple[S, ...] = (
     S("precrease", ((0, 1 - A_RAY), (1, A_RAY)), moving=(0, 1)),
 )
 
-# Flap k (k quarter turns from the flap whose spine ends at (1/2, 0)): its spine, its two
-# rays, and the diagonal half that the squash unfolds (the layer that swings across).
-_SQUASH_HINGE = {0: ((1, 0), "F"), 1: ((1, 1), "F"), 2: ((1, 1), "V"), 3: ((0, 1), "F")}
-# The rays' senses (rays at rot((a, 0), k), rot((1 − a, 0), k)), written out rather than
-# left to the stacking (U): the layer solver's first solution then differs between
-# symmetric variants and a later petal fold finds no order.
-_SQUASH_RAYS = {0: ("M", "V"), 1: ("M", "V"), 2: ("M", "M"), 3: ("V", "M")}
+# Flap k (k quarter turns from the flap whose spine ends at (1/2, 0)): the diagonal half
+# that the squash unfolds (the layer that swings across), and its new label.
+_SQUASH_HINGE = {0: ((1, 0), "F"), 1: ((1, 1), "F"), 2: ((1, 1), "U"), 3: ((0, 1), "F")}
 
 
 def squash(k: int) -> S:
     """Squash the preliminary-base flap whose spine is the midline half c–rot((½, 0), k).
 
-    The spine opens flat (F) onto the base's axis, the rays 22.5° either side fold, and one
-    layer's hinge diagonal unfolds; the order and labels are those that keep every
-    intermediate state flat (checked by Level-0).
+    The spine opens flat (F) onto the base's axis, the rays 22.5° either side fold and one
+    layer's hinge diagonal unfolds (flap 2's refolds). The rays' (and flap 2's hinge's)
+    senses are left to the stacking (U): a folder flattening the flap does not choose
+    them. Written out as M/V they come out the same, but the layer problem is stricter and
+    its first solution orders a tie the old stack leaves open differently (flap 3: 4 face
+    pairs); the second petal fold (step 20) then finds no layer order. See
+    docs/design/compound-completion.md, "Limits".
     """
     hinge, label = _SQUASH_HINGE[k]
-    za, zb = _SQUASH_RAYS[k]
     return S(
         "collapse",
         creases=(
-            (C, _rot((A_RAY, 0), k), za),
-            (C, _rot((1 - A_RAY, 0), k), zb),
+            (C, _rot((A_RAY, 0), k), "U"),
+            (C, _rot((1 - A_RAY, 0), k), "U"),
             (_rot((0.5, 0), k), C, "F"),
             (C, hinge, label),
         ),

@@ -3,10 +3,9 @@
 Source: the traditional lily (models.md I2). The frog base is models.md §1b's verified base:
 precrease both diagonals and midlines and the squash rays (22.5° off each midline),
 collapse the preliminary base, squash its four flaps, precrease the petal lines and petal
-fold the four squashed flaps (the same program as the complex frog's, written here so this
-category does not depend on the complex tier's modules; ``_bases.frog_base_program`` on the
-``complex2`` branch is the same sequence). The base then lies with its closed point (the
-centre of the sheet) at one end and the four corners — the lily's petals — at the other.
+fold the four squashed flaps (``_bases.FROG_BASE``, shared with the traditional frog).
+The base then lies with its closed point (the centre of the sheet) at one end and the
+four corners — the lily's petals — at the other.
 Narrowing: the lower edges of each plain face (the faces centred on a diagonal) are
 valley folded to the centre line along 11.25° lines from the closed point, front and back,
 then two pages are turned on each side to reach the other two plain faces (4 faces × 2 =
@@ -40,13 +39,12 @@ import numpy as np
 
 from ...sim.program import LineStep as S
 from ..types import Category, Param, Setting
+from ._bases import FROG_BASE
 
 Point = tuple[float, float]
 
 R2 = float(np.sqrt(2))
-R4 = R2 / 4
 C: Point = (0.5, 0.5)
-A_RAY = 1 - R2 / 2  # where the squash rays (22.5° off each midline) meet the edges
 #: Distance from the corners along the base's axis to where the 11.25° narrowing creases
 #: meet the base's edges (the widest point of the narrowed model): L·t₁₆ / (t₈ + t₁₆) with
 #: L = √2/2 the length of the base.
@@ -59,14 +57,6 @@ def _ray(deg: float, r: float) -> Point:
     return (float(0.5 + r * np.cos(a)), float(0.5 + r * np.sin(a)))
 
 
-def _rot(p: Point, k: int) -> Point:
-    """Paper point p turned k quarter turns counter-clockwise about the centre."""
-    x, y = p[0] - 0.5, p[1] - 0.5
-    for _ in range(k):
-        x, y = -y, x
-    return (x + 0.5, y + 0.5)
-
-
 # ----------------------------------------------------------------------------- frog base
 def _line_precrease(deg: float) -> S:
     """The full line through the centre at angle ``deg``, precreased on the flat square."""
@@ -75,96 +65,8 @@ def _line_precrease(deg: float) -> S:
     return S("precrease", (_ray(deg, t), _ray(deg + 180, t)), moving=_ray(deg + 90, 0.2))
 
 
-PRECREASES: tuple[S, ...] = (
-    S("precrease", ((0, 0), (1, 1)), moving=(1, 0)),
-    S("precrease", ((0, 1), (1, 0)), moving=(1, 1)),
-    S("precrease", ((0, 0.5), (1, 0.5)), moving=(0.5, 1)),
-    S("precrease", ((0.5, 0), (0.5, 1)), moving=(1, 0.5)),
-    # the squash rays, as full lines through the centre
-    S("precrease", ((A_RAY, 0), (1 - A_RAY, 1)), moving=(1, 0)),
-    S("precrease", ((1 - A_RAY, 0), (A_RAY, 1)), moving=(1, 0)),
-    S("precrease", ((0, A_RAY), (1, 1 - A_RAY)), moving=(0, 1)),
-    S("precrease", ((0, 1 - A_RAY), (1, A_RAY)), moving=(0, 1)),
-)
 #: The narrowing lines (11.25° + k·22.5° rays), precreased on the flat square (see above).
 NARROW_PRECREASES: tuple[S, ...] = tuple(_line_precrease(11.25 + 22.5 * k) for k in range(8))
-
-PRELIMINARY = S(
-    "collapse",
-    creases=(((0, 1), (1, 0), "V"), ((0, 0.5), (1, 0.5), "M"), ((0.5, 0), (0.5, 1), "M")),
-    hold=(0.3, 0.1),
-    note="collapse to the preliminary base",
-)
-
-# Squashed flap k's hinge diagonal (the layer that swings across) and its new label.
-_SQUASH_HINGE = {0: ((1, 0), "F"), 1: ((1, 1), "F"), 2: ((1, 1), "U"), 3: ((0, 1), "F")}
-
-
-def _squash(k: int) -> S:
-    """Squash the preliminary-base flap whose spine is the midline half c–rot((½, 0), k):
-    the spine opens flat onto the axis, the rays 22.5° either side fold (sense from the
-    stacking: U), one layer's hinge diagonal unfolds."""
-    hinge, label = _SQUASH_HINGE[k]
-    return S(
-        "collapse",
-        creases=(
-            (C, _rot((A_RAY, 0), k), "U"),
-            (C, _rot((1 - A_RAY, 0), k), "U"),
-            (_rot((0.5, 0), k), C, "F"),
-            (C, hinge, label),
-        ),
-        hold=(0.2, 0.05),
-        note="squash",
-    )
-
-
-_P, _P2 = (R4, 0.5 - R4), (1 - R4, 0.5 - R4)  # flap 0's petal points, on its rays
-PETAL_PRECREASES: tuple[S, ...] = tuple(
-    S("precrease", (p, q), moving=C, note="petal precrease")
-    for p, q in (
-        ((0, 0), _P),
-        ((1, 0), _P2),
-        ((0.5, 0), _P),
-        ((0.5, 0), _P2),
-        ((R4, 0), _P),
-        ((1 - R4, 0), _P2),
-    )
-)
-
-
-def _frog_petal(k: int, corner: Point, label: str) -> S:
-    """Petal fold of squashed flap k (models.md §1b's labels, flap 0 turned k quarter
-    turns); the diagonal half c–``corner`` changes to ``label`` so that the centre keeps an
-    even number of folded creases (each petal folds its spine again)."""
-    segs = (
-        ((0, 0), _P, "M"),
-        ((1, 0), _P2, "M"),
-        ((0.5, 0), _P, "M"),
-        ((0.5, 0), _P2, "M"),
-        ((R4, 0), _P, "V"),
-        ((1 - R4, 0), _P2, "V"),
-        (C, _P, "M"),
-        (C, _P2, "M"),
-        (_P, (A_RAY, 0), "F"),
-        (_P2, (1 - A_RAY, 0), "F"),
-        ((0.5, 0), C, "V"),
-    )
-    out = [(_rot(p, k), _rot(q, k), z) for p, q, z in segs]
-    out.append((C, corner, label))
-    return S("collapse", creases=tuple(out), hold=(0.2, 0.05), note="petal fold")
-
-
-#: The frog base from the blank square (without the narrowing precreases).
-FROG_BASE: tuple[S, ...] = (
-    *PRECREASES,
-    PRELIMINARY,
-    *(_squash(k) for k in (0, 2, 3, 1)),
-    *PETAL_PRECREASES,
-    _frog_petal(0, (1, 0), "V"),
-    _frog_petal(1, (1, 1), "V"),
-    _frog_petal(3, (0, 1), "V"),
-    _frog_petal(2, (1, 1), "F"),
-)
 
 
 # ----------------------------------------------------------------------------- lily

@@ -14,6 +14,11 @@ third). Level-0's flap fold refuses further folds on the narrowed base with an i
 "stacking of a rigid part changed" precondition (a simulator limit, reported), and the
 final inflation is 3-D; the target is the flat frog base with narrowed flaps.
 
+Pending (``registry.PENDING_MODULES``): every setting folds in line mode, under every
+symmetry, but grounding stops at step 9, the preliminary-base collapse: on the final CP
+it is not the least-cost completion of any seed (the base's midlines end V; see
+docs/design/compound-completion.md, "Limits").
+
 Parameters: ``narrow`` — where the narrowing crease meets the flap's inner edge (the ray
 from the petal point to the closed centre), as a fraction of that edge (the reference
 T_REF ≈ 0.35 is the 11.25° fold that brings the raw edge onto the centre line);
