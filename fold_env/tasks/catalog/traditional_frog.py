@@ -17,7 +17,8 @@ final inflation is 3-D; the target is the flat frog base with narrowed flaps.
 Pending (``registry.PENDING_MODULES``): every setting folds in line mode, under every
 symmetry, but grounding stops at step 9, the preliminary-base collapse: on the final CP
 it is not the least-cost completion of any seed (the base's midlines end V; see
-docs/design/compound-completion.md, "Limits").
+docs/design/compound-completion.md, "Limits"); the squashes and petal folds stop at the
+centre vertex's search cap, and ``back_upper``'s mountain has no token (its flap).
 
 Parameters: ``narrow`` — where the narrowing crease meets the flap's inner edge (the ray
 from the petal point to the closed centre), as a fraction of that edge (the reference
