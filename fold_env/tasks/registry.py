@@ -59,10 +59,12 @@ PENDING_MODULES: dict[str, str] = {
     "box-pleated base): no token action, single or split, reproduces it",
     "dragon": "grounding stalls at the blintzed bird base's front petal fold: no single token "
     "action reproduces it and the split search on the final CP runs for over 15 minutes",
-    "lily": "grounding fails at step 17 (the preliminary-base collapse on the final CP): the "
-    "centre vertex has ~32 edges, beyond the completion search's per-vertex cap",
-    "traditional_frog": "its frog base program (catalog/_bases.py) has no layer order at "
-    "step 20 (the second petal fold) since the canonical layer choice for squashes landed",
+    "lily": "grounding fails at step 17 (the preliminary-base collapse): on the final CP the "
+    "midlines end V, so the preliminary base is not the least-cost completion, and its other "
+    "compound steps exceed the completion caps at the 32-edge centre vertex",
+    "traditional_frog": "grounding fails at step 9 (the preliminary-base collapse): on the final "
+    "CP the midlines end V, so the preliminary base is not the least-cost completion; the frog "
+    "base's squashes and petal folds exceed the completion caps at the 16-edge centre vertex",
 }
 
 

@@ -53,11 +53,19 @@ def instance_split(category: Category, setting: dict, symmetry: str) -> str:
 def list_instances(
     *, split: str | None = None, category: str | None = None, tier: str | None = None
 ) -> list[str]:
-    """Instance ids in suite order (category, setting, symmetry), filtered."""
+    """Instance ids in suite order (category, setting, symmetry), filtered.
+
+    A pending category (not in the suite, see ``registry.PENDING_MODULES``) is listed only
+    when it is named by ``category``: its instances can be verified, but they are not part
+    of the benchmark.
+    """
     if split is not None and split not in SPLITS:
         raise ValueError(f"unknown split {split!r}; expected one of {SPLITS}")
     out = []
-    for cat in all_categories():
+    cats = all_categories()
+    if category is not None and category not in {c.name for c in cats}:
+        cats = (get_category(category),)  # pending, or KeyError naming the known ones
+    for cat in cats:
         if category is not None and cat.name != category:
             continue
         if tier is not None and cat.tier != tier:
@@ -66,8 +74,6 @@ def list_instances(
             for g in SYMMETRY_NAMES:
                 if split is None or instance_split(cat, setting, g) == split:
                     out.append(instance_id(cat.name, setting, g))
-    if category is not None and not out and split is None:
-        get_category(category)  # raises KeyError naming the known categories
     return out
 
 

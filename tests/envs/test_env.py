@@ -240,6 +240,8 @@ def test_task_selection():
         OrigamiEnv(category="dog_face", split="validation")
     with pytest.raises(TaskSelectionError):
         OrigamiEnv(task="dog_face/ear=9/identity")
+    with pytest.raises(TaskSelectionError, match="not in the suite"):
+        OrigamiEnv(category="lily")  # pending: written, its instances do not verify yet
 
 
 def test_cap_errors_are_typed():

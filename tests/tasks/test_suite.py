@@ -166,3 +166,14 @@ def test_transported_instances_equal_direct_grounding(g: str) -> None:
     assert np.array_equal(ta.pairs, tb.pairs) and np.array_equal(ta.above, tb.above)
     assert (ta.psi, ta.flipped) == (tb.psi, tb.flipped)
     assert a.line_program == b.line_program
+
+
+def test_a_pending_category_is_listed_only_when_named() -> None:
+    from fold_env.tasks.registry import PENDING_MODULES, get_category
+
+    name = "lily"
+    assert name in PENDING_MODULES
+    ids = list_instances(category=name)
+    assert len(ids) == 8 * len(get_category(name).settings())
+    assert all(i.startswith(f"{name}/") for i in ids)
+    assert not any(i.startswith(f"{name}/") for i in list_instances())

@@ -26,6 +26,7 @@ from ...cp.io import load
 from ...cp.pattern import CreasePattern, default_fold_angle
 from ...sim.state import FoldState
 from ...tasks import SPLITS, TIERS, all_categories, get_category, get_instance, list_instances
+from ...tasks.registry import PENDING_MODULES
 from ...tasks.suite import parse_instance_id
 from .specs import SpaceSpec
 from .types import EnvTask
@@ -89,6 +90,11 @@ class TaskGenerator:
         try:
             if category is not None:
                 get_category(category)  # KeyError naming the known categories
+                if category in PENDING_MODULES:
+                    raise TaskSelectionError(
+                        f"category {category!r} is not in the suite yet: "
+                        f"{PENDING_MODULES[category]}"
+                    )
             ids = list_instances(split=split, category=category, tier=tier)
         except KeyError as exc:
             raise TaskSelectionError(str(exc.args[0])) from None
