@@ -42,6 +42,7 @@ CATEGORY_MODULES: tuple[str, ...] = (
     "square_twist",
     "tulip",
     "sailboat",
+    "jumping_frog",
     # complex
     "crane",
     "twist_tessellation",
