@@ -10,8 +10,8 @@
 **Plan.** Training instances (``split="train"``) are taken in a seeded order that
 round-robins over categories (one setting's symmetric instances at a time), until the expected number of transitions (steps × (1 +
 perturbation kinds that apply), counted from the line-mode programs, which need no
-folding) reaches ``target_transitions``; they are cut into shards of
-``instances_per_shard``. The plan depends only on the registry and the config.
+folding) reaches ``target_transitions``; they are cut into shards of at most
+``instances_per_shard`` that hold whole settings (a setting is grounded once per run). The plan depends only on the registry and the config.
 
 **Shard.** For each instance: build it (replay + ground), then for every expert step k
 record the expert transition (s_k, a_k) and every perturbation of
@@ -113,8 +113,29 @@ def make_plan(config: DataConfig) -> list[list[str]]:
                 iid = q.pop(0)
                 chosen.append(iid)
                 total += _expected(iid)
+    # Shards hold whole settings: a setting split over two shards would be grounded twice
+    # when the shards run in different processes (grounding a setting is most of an
+    # instance's build; its symmetric instances are carried over from it). A shard closes
+    # before a setting that would take it past ``instances_per_shard``; only a setting
+    # larger than that (never with the default 16: a setting has at most 8 symmetries) is
+    # cut, into shards of its own.
     n = config.instances_per_shard
-    return [chosen[i : i + n] for i in range(0, len(chosen), n)]
+    groups: dict[str, list[str]] = {}
+    for iid in chosen:
+        groups.setdefault(iid.rsplit("/", 1)[0], []).append(iid)
+    shards: list[list[str]] = []
+    cur: list[str] = []
+    for group in groups.values():
+        if cur and len(cur) + len(group) > n:
+            shards.append(cur)
+            cur = []
+        if len(group) > n:
+            shards.extend(group[i : i + n] for i in range(0, len(group), n))
+            continue
+        cur.extend(group)
+    if cur:
+        shards.append(cur)
+    return shards
 
 
 # ----------------------------------------------------------------------------- shards
@@ -189,6 +210,18 @@ class _Columns:
         return out
 
 
+def _expert_result(sim: Level0Sim, state: Any, nxt: Any) -> Any:
+    """The expert step's :class:`StepResult` from the instance's own next state.
+
+    The instance's states are the results of ``Level0Sim.step`` on its token program (the
+    build replays, or for the identity the grounding keeps, each step's result; the
+    simulator is deterministic), so the expert transition is that result: valid, ``ok``,
+    empty attribution, the mask of what changed. Recomputing it would run the step (a
+    completion search for a compound op) a second time. ``_valid`` is the simulator's own
+    constructor of that result, so the labels cannot drift from ``step``'s."""
+    return sim._valid(state, nxt, None, time.perf_counter())
+
+
 def make_shard(ids: list[str], seed: int) -> tuple[bytes, int, dict[str, int]]:
     """The shard's ``.npz`` bytes, its transition count and counts per kind/validity."""
     sim = Level0Sim()
@@ -211,20 +244,36 @@ def make_shard(ids: list[str], seed: int) -> tuple[bytes, int, dict[str, int]]:
         faces = [np.asarray(f, dtype=np.int32) for f in cp.faces_vertices]
         cps["faces"].append(np.concatenate([[len(faces)], [len(f) for f in faces], *faces]))
         acts = inst.actions
+        # Steps already labelled on this instance, by (state index, action): ``skip`` at
+        # s_k and the first half of ``swap`` at s_k are the same step (a_{k+1} at s_k), and
+        # a perturbation may coincide with an expert action. Step is deterministic, so a
+        # repeated (state, action) is looked up, not re-run.
+        memo: dict[tuple[int, FoldAction], Any] = {}
+
+        def step(k: int, state: Any, action: FoldAction, memo: dict = memo, cp: Any = cp) -> Any:
+            key = (k, action)
+            got = memo.get(key)
+            if got is None:
+                got = memo[key] = sim.step(cp, state, action)
+            return got
+
         for k, a in enumerate(acts):
             s = inst.states[k]
-            r = sim.step(cp, s, a)
+            r = _expert_result(sim, s, inst.states[k + 1])
+            memo[(k, a)] = r
             cols.add(idx, k, 0, s, a, r)
             stats["expert"] = stats.get("expert", 0) + 1
             stats[f"reason:{r.reason.value}"] = stats.get(f"reason:{r.reason.value}", 0) + 1
             for kind, b, at_next in perturbations(cp, acts, k, seed=seed, instance=iid):
                 base = s
                 if at_next:
-                    first = sim.step(cp, s, acts[k + 1])
+                    first = step(k, s, acts[k + 1])
                     if not first.valid:
                         continue
                     base = first.next_state
-                rb = sim.step(cp, base, b)
+                    rb = sim.step(cp, base, b)
+                else:
+                    rb = step(k, s, b)
                 cols.add(idx, k, KIND_NAMES.index(kind), base, b, rb)
                 for key in (
                     f"{kind}:{'valid' if rb.valid else 'invalid'}",

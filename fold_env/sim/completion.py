@@ -58,6 +58,7 @@ from __future__ import annotations
 
 import itertools
 import weakref
+from collections import OrderedDict
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -77,6 +78,7 @@ __all__ = [
     "Change",
     "SearchLimits",
     "changes_between",
+    "clear_caches",
     "complete",
 ]
 
@@ -123,11 +125,39 @@ class Change:
 
 def changes_between(state: FoldState, alpha: np.ndarray) -> Change:
     """Classify the change from ``state.alpha`` to ``alpha`` (see :data:`SIGNATURES`)."""
+    change = _change(state, alpha, None)
+    assert change is not None
+    return change
+
+
+#: The ops whose signature reads ``Change.folds_share_vertex`` (the others never do, so a
+#: search for them need not walk the fold lines: ``_change`` with their op skips it).
+_READS_SHARE = frozenset({Op.SQUASH, Op.PETAL, Op.RABBIT_EAR})
+
+#: Per op, a test on (#folds, #unfolds, #flips) that its signature implies (checked before
+#: the lines are counted; most leaves of a search fail here).
+_COUNTS: dict[Op, Callable[[int, int, int], bool]] = {
+    Op.COLLAPSE: lambda f, u, x: True,
+    Op.SQUASH: lambda f, u, x: f > 0 and u > 0 and x == 0,
+    Op.PETAL: lambda f, u, x: f > 0 and u > 0 and x == 0,
+    Op.RABBIT_EAR: lambda f, u, x: f >= 3 and u == 0 and x == 0,
+    Op.SINK: lambda f, u, x: x > 0,
+}
+
+
+def _change(state: FoldState, alpha: np.ndarray, op: Op | None) -> Change | None:
+    """:func:`changes_between`, or for a search of ``op`` (not None) only as much of it as
+    the op's signature needs: None when the counts already rule the signature out, and
+    ``folds_share_vertex`` left False when the op's signature does not read it. The
+    search uses it only as ``SIGNATURES[op](...)`` and for the changed edges, so the
+    search's result is the same as with :func:`changes_between`."""
     a0 = state.alpha
     changed = np.flatnonzero(alpha != a0)
     folds = changed[(a0[changed] == 0) & (alpha[changed] != 0)]
     unfolds = changed[(a0[changed] != 0) & (alpha[changed] == 0)]
     flips = changed[a0[changed] * alpha[changed] < 0]
+    if op is not None and not _COUNTS[op](len(folds), len(unfolds), len(flips)):
+        return None
     cp = state.cp
     ends = state.vertices_folded[cp.edges_vertices[changed]]  # (k, 2, 2)
     lines: list[tuple[float, float, float]] = []
@@ -143,7 +173,8 @@ def changes_between(state: FoldState, alpha: np.ndarray) -> Change:
             for m0, m1, c1 in lines
         ):
             lines.append((float(n[0]), float(n[1]), c))
-    share = bool(len(folds)) and _rays_from_one_vertex(cp, folds.tolist())
+    need_share = op is None or op in _READS_SHARE
+    share = need_share and bool(len(folds)) and _rays_from_one_vertex(cp, folds.tolist())
     return Change(
         folds=tuple(int(e) for e in folds),
         unfolds=tuple(int(e) for e in unfolds),
@@ -264,6 +295,11 @@ class _VertexTables:
     angles: list[list[float]]  # direction of each incident edge from the vertex
     flat: dict[tuple[int, tuple[float, ...]], bool]  # (vertex, values) -> folds flat
     tables: dict[int, list[tuple[float, ...]]]  # vertex -> every value tuple folding flat
+    #: vertex -> ``tables[v]`` as a (n, degree) array (filtered by domain in numpy)
+    arrays: dict[int, np.ndarray] = field(default_factory=dict)
+    #: :meth:`_Search._options` results shared by every search on the CP, keyed by all
+    #: they depend on (see there)
+    options: dict[tuple, list | None] = field(default_factory=dict)
 
 
 #: Per CP: its :class:`_VertexTables`. A vertex's local flat-foldability depends only on
@@ -327,7 +363,13 @@ def _flat_table(tab: _VertexTables, v: int) -> list[tuple[float, ...]]:
                             values[i] = 180.0 if lab == "V" else -180.0
                         out.append(tuple(values))
     tab.tables[v] = out
+    tab.arrays[v] = np.asarray(out, dtype=float).reshape(len(out), deg)
     return out
+
+
+#: Past this many entries a CP's shared options memo is cleared (a bound on memory; the
+#: memo only saves time).
+_OPTIONS_MEMO_MAX = 200_000
 
 
 @dataclass
@@ -389,6 +431,7 @@ class _Search:
         self.angles = self.tab.angles
         self._local = self.tab.flat
         self._opts: dict[tuple[int, tuple[float | None, ...]], list | None] = {}
+        self._vkeys: dict[int, tuple] = {}
         self._in_frontier: set[int] = set()
         # Ops whose signature needs every new fold on a ray from one vertex prune a branch
         # as soon as no vertex lies on the lines of all its new folds (exact: the folds of
@@ -434,6 +477,15 @@ class _Search:
         hit = self._opts.get(key, _MISS)
         if hit is not _MISS:
             return hit  # type: ignore[return-value]
+        # The result depends only on the vertex, the decided values, and its edges'
+        # domains, costs and current values (and the size cap): with those as the key it
+        # is shared by every search on the CP — the data engine and grounding run many
+        # searches on one state (other seeds, sides, ops) and on its successors.
+        shared = (v, pattern, self._local_key(v), self.limits.vertex_options)
+        hit = self.tab.options.get(shared, _MISS)
+        if hit is not _MISS:
+            self._opts[key] = hit  # type: ignore[assignment]
+            return hit  # type: ignore[return-value]
         doms = [
             (p,) if p is not None else self.domain[e] for e, p in zip(inc, pattern, strict=True)
         ]
@@ -446,12 +498,15 @@ class _Search:
         else:
             assert out is not None
             if len(inc) <= _TABLE_MAX_DEGREE and size > 16:
-                sets = [frozenset(d) for d in doms]
-                combos = (
-                    t
-                    for t in _flat_table(self.tab, v)
-                    if all(x in s for x, s in zip(t, sets, strict=True))
-                )
+                # the table's tuples whose every value lies in its edge's domain, in
+                # table order (a numpy filter of the same test)
+                table = _flat_table(self.tab, v)
+                arr = self.tab.arrays[v]
+                ok = np.ones(len(table), dtype=bool)
+                for j, d in enumerate(doms):
+                    if len(d) < 3:
+                        ok &= np.isin(arr[:, j], d)
+                combos = (table[i] for i in np.flatnonzero(ok).tolist())
             else:
                 combos = (t for t in itertools.product(*doms) if self._flat_ok(v, t))
             cost, alpha = self.cost, self.alpha
@@ -464,7 +519,23 @@ class _Search:
                 out.append((dc, dn, values))
             out.sort(key=lambda t: (t[0], t[1], tuple(-abs(x) for x in t[2]), t[2]))
         self._opts[key] = out
+        if len(self.tab.options) > _OPTIONS_MEMO_MAX:
+            self.tab.options.clear()
+        self.tab.options[shared] = out
         return out
+
+    def _local_key(self, v: int) -> tuple:
+        """What :meth:`_options` reads about ``v``'s edges besides the decided values:
+        their domains, costs and current values (memoized per search)."""
+        got = self._vkeys.get(v)
+        if got is None:
+            inc = self.vedges[v]
+            got = self._vkeys[v] = (
+                tuple(self.domain[e] for e in inc),
+                tuple(tuple(sorted(self.cost[e].items())) for e in inc),
+                tuple(self.alpha[e] for e in inc),
+            )
+        return got
 
     # -------------------------------------------------------------- search
     def run(self) -> None:
@@ -546,24 +617,63 @@ class _Search:
         alpha = np.asarray(self.alpha, dtype=float).copy()
         for e, x in assign.items():
             alpha[e] = x
-        change = changes_between(self.state, alpha)
-        if not SIGNATURES[self.op](change):
+        change = _change(self.state, alpha, self.op)
+        if change is None or not SIGNATURES[self.op](change):
             return
         self.checks += 1
         if self.checks > self.limits.checks:
             self.capped = True
             return
-        out = refold(
-            self.state,
-            alpha,
-            root=self.root,
-            hinges=np.asarray(change.edges, dtype=np.int64),
-            verify=self.verify,
+        out = _refold_memo(
+            self.state, alpha, self.root, np.asarray(change.edges, dtype=np.int64), self.verify
         )
         if out.valid:
             self.best, self.best_out, self.best_alpha = (dc, dn), out, alpha
         elif self.first_fail is None:
             self.first_fail = out
+
+
+#: Refold results of the last few states searched from, by state identity (the entry
+#: holds the state, so its id cannot be reused while the entry lives). Searches from one
+#: state refold the same candidates again: the sub-completion pass (5b) re-checks the best
+#: one, and other seeds, sides and ops at that state (the data engine's perturbations,
+#: grounding's trials) reach the same completions. ``refold`` is deterministic and its
+#: outcome an immutable value, so a repeat is looked up.
+_REFOLDS: OrderedDict[int, tuple[FoldState, dict[tuple, LineFoldOutcome]]] = OrderedDict()
+_REFOLD_STATES = 8
+_REFOLDS_PER_STATE = 4096
+
+
+def clear_caches() -> None:
+    """Drop the memoized refolds and every CP's shared search options (they only save
+    time: results are the same with them or without; tests compare both)."""
+    _REFOLDS.clear()
+    for tab in list(_TABLES.values()):
+        tab.options.clear()
+
+
+def _refold_memo(
+    state: FoldState, alpha: np.ndarray, root: int, hinges: np.ndarray, verify: bool
+) -> LineFoldOutcome:
+    entry = _REFOLDS.get(id(state))
+    if entry is None or entry[0] is not state:
+        entry = (state, {})
+        _REFOLDS[id(state)] = entry
+        while len(_REFOLDS) > _REFOLD_STATES:
+            _REFOLDS.popitem(last=False)
+    else:
+        try:
+            _REFOLDS.move_to_end(id(state))
+        except KeyError:  # evicted meanwhile by another thread: the entry still works
+            pass
+    memo = entry[1]
+    key = (alpha.tobytes(), root, hinges.tobytes(), verify)
+    out = memo.get(key)
+    if out is None:
+        out = refold(state, alpha, root=root, hinges=hinges, verify=verify)
+        if len(memo) < _REFOLDS_PER_STATE:
+            memo[key] = out
+    return out
 
 
 def complete(

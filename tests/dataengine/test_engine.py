@@ -122,3 +122,54 @@ def test_collate_batches_graphs_without_padding(dataset: Path) -> None:
     for j, it in enumerate(items):
         row = int(b["action_edge"][j])
         assert b["alpha"][row] == it["alpha"][int(it["action"][1])]
+
+
+def test_every_row_of_a_compound_dataset_is_a_fresh_level0_step(tmp_path: Path) -> None:
+    """Every transition (not a sample) of a dataset with compound ops equals what
+    ``Level0Sim.step`` returns for it with the completion caches dropped: verdict, reason,
+    mask, next state and attribution. The engine reuses results (the expert step is the
+    instance's own next state, ``skip`` and the first half of ``swap`` are one step, the
+    completion search shares options and refolds between searches); none of that may
+    change a label."""
+    from fold_env.sim.completion import clear_caches
+
+    config = DataConfig(target_transitions=260, instances_per_shard=4, categories=("waterbomb",))
+    generate(tmp_path, config)
+    sim = Level0Sim()
+    ops_seen = set()
+    rows = 0
+    for shard in sorted(tmp_path.glob("shard-*.npz")):
+        with np.load(shard, allow_pickle=False) as z:
+            a = {k: z[k] for k in z.files}
+
+        def rag(key: str, i: int, a: dict = a) -> np.ndarray:
+            off = a[f"{key}_offsets"]
+            return a[key][off[i] : off[i + 1]]
+
+        insts = [get_instance(str(i)) for i in a["instance_ids"]]
+        for i in range(len(a["kind"])):
+            inst = insts[int(a["instance"][i])]
+            k, kind = int(a["step"][i]), KIND_NAMES[int(a["kind"][i])]
+            state = inst.states[k]
+            if kind == "swap":
+                state = sim.step(inst.cp, state, inst.actions[k + 1]).next_state
+            action = FoldAction.from_vector(a["action"][i].tolist(), n_edges=inst.cp.n_edges)
+            ops_seen.add(action.op.value)
+            clear_caches()
+            r = sim.step(inst.cp, state, action)
+            assert bool(a["valid"][i]) == r.valid, (kind, action)
+            assert REASONS[int(a["reason"][i])] == r.reason.value, (kind, action)
+            assert np.array_equal(rag("mask", i), r.mask)
+            assert np.array_equal(rag("next_alpha", i), r.next_state.alpha.astype(np.float32))
+            assert np.array_equal(rag("next_rho", i), r.next_state.rho.astype(np.float32))
+            assert int(a["next_psi"][i]) == r.next_state.psi
+            assert bool(a["next_flipped"][i]) == r.next_state.flipped
+            att = r.info["attribution"]
+            for key in ("vertices", "edges", "faces"):
+                assert rag(f"attr_{key}", i).tolist() == list(att[key])
+            if kind == "expert":
+                assert r.valid
+                assert r.next_state.key == inst.states[k + 1].key
+            rows += 1
+    assert rows > 0
+    assert {"collapse"} & ops_seen, ops_seen  # the compound path is exercised
