@@ -15,6 +15,7 @@ per-kind validity and reasons tables into ``docs/dataset.md`` and the time into
 from __future__ import annotations
 
 import argparse
+import os
 import re
 import sys
 import tempfile
@@ -126,12 +127,25 @@ def run_verify(args: argparse.Namespace) -> int:
     return 1 if failed else 0
 
 
+def _cpu_seconds() -> float:
+    """User + system CPU seconds of this process and its waited-for children."""
+    import resource
+
+    me = resource.getrusage(resource.RUSAGE_SELF)
+    kids = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
+
+
 def run_data(args: argparse.Namespace) -> int:
     config = DataConfig(target_transitions=args.transitions)
     with tempfile.TemporaryDirectory() as tmp:
+        cpu0 = _cpu_seconds()
         t0 = time.perf_counter()
         rep = generate(tmp, config, workers=args.workers)
         wall = time.perf_counter() - t0
+        # CPU time of this process and its (reaped) workers: on a machine shared with
+        # other jobs the wall time says how busy the machine was, this what the run costs.
+        cpu = _cpu_seconds() - cpu0
         stats = rep.stats
     kinds: dict[str, Counter] = defaultdict(Counter)
     reasons: Counter = Counter()
@@ -155,14 +169,24 @@ def run_data(args: argparse.Namespace) -> int:
         + f"\n\n{rep.transitions} transitions in {rep.shards} shards (seed {config.seed})."
     )
     print(body)
-    print(f"{rep.transitions} transitions in {wall:.1f} s with {args.workers} workers")
+    print(
+        f"{rep.transitions} transitions in {wall:.1f} s with {args.workers} workers; "
+        f"{cpu:.1f} CPU s ({rep.transitions / max(cpu, 1e-9):.0f} transitions per CPU s)"
+    )
     if args.write:
         _dataset_section("Default dataset: perturbation kinds", body)
+        load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
         write_section(
             "Data engine",
-            f"| transitions | shards | workers | wall s | target |\n|---|---|---|---|---|\n"
-            f"| {rep.transitions} | {rep.shards} | {args.workers} | {wall:.0f} | "
-            f"76,000 in ≤ 300 s ({'met' if wall <= 300 else 'not met'}) |",
+            "| transitions | shards | workers | wall s | CPU s | transitions / CPU s | "
+            "load (1 min) at end | target |\n|---|---|---|---|---|---|---|---|\n"
+            f"| {rep.transitions} | {rep.shards} | {args.workers} | {wall:.0f} | {cpu:.0f} | "
+            f"{rep.transitions / max(cpu, 1e-9):.0f} | {load:.1f} | "
+            f"76,000 in ≤ 300 s ({'met' if wall <= 300 else 'not met'}) |\n\n"
+            f"CPU s: user + system time of the run and its workers. With {args.workers} "
+            f"workers on {os.cpu_count()} cores the run needs at least CPU s / "
+            f"{args.workers} of wall time; a wall time far above that means the machine was "
+            "shared with other jobs (the load column).",
             command=f"python benchmarks/origamicode.py data --workers {args.workers} --write",
         )
     return 0
