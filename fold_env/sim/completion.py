@@ -533,7 +533,9 @@ class _Search:
             got = self._vkeys[v] = (
                 tuple(self.domain[e] for e in inc),
                 tuple(tuple(sorted(self.cost[e].items())) for e in inc),
-                tuple(self.alpha[e] for e in inc),
+                # as bytes: -0.0 and 0.0 are equal as tuple items but must not share
+                # an entry (a value may be carried into the result's α)
+                np.asarray([self.alpha[e] for e in inc], dtype=float).tobytes(),
             )
         return got
 
