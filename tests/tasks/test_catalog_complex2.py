@@ -1,5 +1,5 @@
 """Complex-tier OrigamiCode categories, second batch: the traditional frog (frog base +
-narrowing) and the box-pleated insect (generated box-pleated pattern, precrease + collapse).
+narrowing) and the box-pleated insect (a segmented box-pleated base, pleat by pleat).
 
 Every setting folds validly in line mode, the frog base reproduces models.md §1b's frog
 base crease for crease, the box-pleated patterns lie on the 16-grid, settings give
@@ -19,7 +19,7 @@ from fold_env.cp import CreasePattern, canonicalize
 from fold_env.cp.canonical import apply_symmetry
 from fold_env.sim.program import ProgramRun, run_line_program
 from fold_env.sim.state import FoldState
-from fold_env.tasks.build import TaskBuildError, build_instance, setting_key
+from fold_env.tasks.build import build_instance, setting_key
 from fold_env.tasks.catalog import box_pleat_insect
 from fold_env.tasks.catalog._bases import FROG_BASE
 from fold_env.tasks.symmetry import SYMMETRY_NAMES, transform_program
@@ -229,13 +229,10 @@ def test_box_pleat_creases_lie_on_the_16_grid() -> None:
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(
-    strict=True,
-    raises=TaskBuildError,
-    reason="pending: the box-pleated insect's collapse (step 13) has no token grounding yet",
-)
 @pytest.mark.parametrize("name", sorted(CATEGORIES))
-def test_build_instance_grounds_the_reference_setting(name: str) -> None:
+def test_build_instance_grounds_the_reference_and_an_ood_setting(name: str) -> None:
     cat = CATEGORIES[name]
-    inst = build_instance(cat, cat.settings()[0], "identity")
-    assert inst.n_steps > 0 and inst.ood is cat.is_ood(cat.settings()[0])
+    ood = next(s for s in cat.settings() if cat.is_ood(s))
+    for s in (cat.settings()[0], ood):
+        inst = build_instance(cat, s, "identity")
+        assert inst.n_steps > 0 and inst.ood is cat.is_ood(s)
