@@ -20,12 +20,14 @@ from fold_env.cp.canonical import apply_symmetry
 from fold_env.sim.program import ProgramRun, run_line_program
 from fold_env.sim.state import FoldState
 from fold_env.tasks.build import build_instance, setting_key
-from fold_env.tasks.catalog import crane, twist_tessellation
+from fold_env.tasks.catalog import crane, long_tail_bird, twist_tessellation
 from fold_env.tasks.symmetry import SYMMETRY_NAMES, transform_program
 from fold_env.tasks.types import Category
 
 REFERENCE = Path(__file__).parent.parent / "reference_models"
-CATEGORIES: dict[str, Category] = {c.CATEGORY.name: c.CATEGORY for c in (crane, twist_tessellation)}
+CATEGORIES: dict[str, Category] = {
+    c.CATEGORY.name: c.CATEGORY for c in (crane, twist_tessellation, long_tail_bird)
+}
 
 
 @cache

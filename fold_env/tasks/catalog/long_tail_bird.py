@@ -21,8 +21,8 @@ Parameters: ``neck`` — where the neck's reverse-fold line crosses the narrowed
 the distance along it from the waist (the crane's reference √(2+√2)/4 ≈ 0.462 puts the
 neck at 45°); ``tail`` — the angle between the raised tail and the body's axis (degrees,
 the flapping bird's construction); ``wings`` — the fraction of the petal's hinge→tip
-distance at which the wings are folded down. 3 × 2 × 2 = 12 settings; OOD: a neck
-reverse-folded lower than any in training (neck = 0.40, 4 settings).
+distance at which the wings are folded down. 4 × 2 × 2 = 16 settings; OOD: a neck
+reverse-folded lower than any in training (neck = 0.40, 4 settings, 25 %).
 Tried and not used: the tail by an *outside* reverse fold (Level-0 finds no layer order
 for it around the unnarrowed flap).
 """
@@ -99,9 +99,13 @@ CATEGORY = Category(
     params=(
         Param(
             "neck",
-            (Q_REF, 0.43),
+            (Q_REF, 0.43, 0.50),
             ood=(0.40,),
-            words={0.43: "with a slightly low neck", 0.40: "with a low neck"},
+            words={
+                0.43: "with a slightly low neck",
+                0.50: "with a tall neck",
+                0.40: "with a low neck",
+            },
         ),
         Param(
             "tail",
