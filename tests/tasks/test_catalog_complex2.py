@@ -1,6 +1,6 @@
 """Complex-tier OrigamiCode categories, second batch: the traditional frog (frog base +
-narrowing) and the box-pleated insect (generated box-pleated pattern, precrease + collapse).
-Both are pending (their reference builds are strict expected failures, the rest runs).
+narrowing) and the box-pleated insect (a segmented box-pleated base, pleat by pleat).
+The frog is pending (its builds are strict expected failures, the rest runs).
 
 Every setting folds validly in line mode, the frog base reproduces models.md §1b's frog
 base crease for crease, the box-pleated patterns lie on the 16-grid, settings give
@@ -209,10 +209,9 @@ def test_box_pleat_creases_lie_on_the_16_grid() -> None:
             assert abs(off - round(off)) < 1e-7
 
 
-#: Both categories are pending (fold_env.tasks.registry.PENDING_MODULES): their reference
-#: builds are strict expected failures, with the step where grounding stops.
+#: Pending categories (fold_env.tasks.registry.PENDING_MODULES): their builds are strict
+#: expected failures, with the step where grounding stops.
 _BUILD_PENDING = {
-    "box_pleat_insect": "the box-pleated insect's collapse (step 13) has no token grounding yet",
     # docs/design/compound-completion.md, "Limits": on the frog base's final CP the
     # preliminary base is not the minimal-change completion of any seed (its midlines end
     # V, the preliminary base folds them M), and the centre vertex (16 edges) is past the
@@ -229,10 +228,14 @@ _BUILD_PENDING = {
         pytest.param(
             n, marks=pytest.mark.xfail(strict=True, raises=TaskBuildError, reason=_BUILD_PENDING[n])
         )
+        if n in _BUILD_PENDING
+        else n
         for n in sorted(CATEGORIES)
     ],
 )
-def test_build_instance_grounds_the_reference_setting(name: str) -> None:
+def test_build_instance_grounds_the_reference_and_an_ood_setting(name: str) -> None:
     cat = CATEGORIES[name]
-    inst = build_instance(cat, cat.settings()[0], "identity")
-    assert inst.n_steps > 0 and inst.ood is cat.is_ood(cat.settings()[0])
+    ood = next(s for s in cat.settings() if cat.is_ood(s))
+    for s in (cat.settings()[0], ood):
+        inst = build_instance(cat, s, "identity")
+        assert inst.n_steps > 0 and inst.ood is cat.is_ood(s)
