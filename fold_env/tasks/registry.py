@@ -46,6 +46,8 @@ CATEGORY_MODULES: tuple[str, ...] = (
     # complex
     "crane",
     "twist_tessellation",
+    "box_pleat_insect",
+    "long_tail_bird",
 )
 
 
@@ -56,10 +58,9 @@ PENDING_MODULES: dict[str, str] = {
     "box_pleat_relief": "the setting columns=double,rows=triple,rows_dir=r does not ground "
     "(step 11, the collapse) since the smallest-sub-completion change, so not every instance "
     "verifies",
-    "box_pleat_insect": "grounding fails at step 13 (the one collapse of the generated "
-    "box-pleated base): no token action, single or split, reproduces it",
-    "dragon": "grounding stalls at the blintzed bird base's front petal fold: no single token "
-    "action reproduces it and the split search on the final CP runs for over 15 minutes",
+    "dragon": "grounding fails at step 13 (the front petal fold): the petal search finds the "
+    "step but cannot prove it the least-cost completion within its node cap (the back flaps' "
+    "blintz-layer precreases leave 36 more edges that could lower the cost)",
     "lily": "grounding fails at step 17 (the preliminary-base collapse): on the final CP the "
     "midlines end V, so the preliminary base is not the least-cost completion, and its other "
     "compound steps exceed the completion caps at the 32-edge centre vertex",
