@@ -6,13 +6,20 @@ Rows (median over ``--repeat`` runs, one process, on whatever cores the machine 
   again: every step a valid fold; observations without masks (``mask_in_obs=False``);
 * ``single, random unmasked`` — uniform random ``MultiDiscrete`` actions (mostly invalid
   no-ops), no masks;
-* ``single, random valid (exact masks)`` — a uniform choice among the exact valid actions
-  of each state, masks in the observation (the masks' process-wide cache is warm after the
-  first visit of a state; the cold cost is the next rows);
-* ``sync x N`` — the same two random policies in a ``SyncVectorEnv`` of ``--n-envs`` envs
+* ``single, random valid`` — **random valid actions, defined**: each step's action is
+  drawn uniformly from the *exact* valid set of the current state (the distinct canonical
+  actions ``Level0Sim.step`` accepts), by rejection: a candidate of the cheap mask
+  (``env.candidate_rows()``, a superset of the valid set) is drawn uniformly and kept iff
+  the simulator accepts it (``env.sample_valid_action``; each probe is memoized for the
+  state, so the kept one is not simulated twice). ``stop`` is one valid action like the
+  others (episodes end when it is drawn). The default (cheap) factorized mask is in the
+  observation; the probes are counted in the time;
+* ``sync x N`` — the same random policies in a ``SyncVectorEnv`` of ``--n-envs`` envs
   (env-steps/s, summed over envs);
-* ``joint mask, cold`` / ``warm`` — one ``joint_action_mask()`` on the expert's states with
-  the cache cleared / filled (ms per state).
+* ``cheap mask`` — one ``action_masks()`` (default ``mask_mode="cheap"``) on the expert's
+  states, fresh each time (ms per state);
+* ``joint mask, cold`` / ``warm`` — one exact ``joint_action_mask()`` on the expert's
+  states with the cache cleared / filled (ms per state; ``--no-joint`` skips it).
 
     python benchmarks/env_throughput.py [--task ID|CATEGORY] [--steps 400] [--n-envs 8]
         [--mask-steps 64] [--ops all|valley,mountain,stop]
@@ -105,9 +112,7 @@ def random_valid(instance: str):
 
     def run(steps: int) -> int:
         for _ in range(steps):
-            acts = base.valid_actions()
-            a = acts[int(rng.integers(len(acts)))]
-            _, _, term, trunc, _ = env.step(base.encode_action(a))
+            _, _, term, trunc, _ = env.step(base.sample_valid_action(rng))
             if term or trunc:
                 env.reset()
         return steps
@@ -126,18 +131,28 @@ def vector(instance: str, n_envs: int, valid: bool):
         n = max(1, steps // n_envs)
         for _ in range(n):
             if valid:
-                acts = []
-                for env in vec.envs:
-                    base = env.unwrapped
-                    va = base.valid_actions()
-                    acts.append(base.encode_action(va[int(rng.integers(len(va)))]))
-                action = np.stack(acts)
+                action = np.stack([env.unwrapped.sample_valid_action(rng) for env in vec.envs])
             else:
                 action = vec.action_space.sample()
             vec.step(action)
         return n * n_envs
 
     return run
+
+
+def cheap_mask_ms(instance: str, repeat: int) -> float:
+    env = make(instance, mask_in_obs=False)
+    env.reset(seed=0)
+    base = env.unwrapped
+    base.action_masks()  # the per-CP probe of unsupported ops, once
+    out = []
+    for _ in range(repeat):
+        for s in get_instance(instance).states:
+            base.set_state(s.evolve())  # a fresh state object: no per-state reuse
+            t = time.perf_counter()
+            base.action_masks()
+            out.append(time.perf_counter() - t)
+    return statistics.median(out) * 1e3
 
 
 def mask_ms(instance: str, repeat: int) -> tuple[float, float]:
@@ -166,6 +181,7 @@ def main() -> None:
     ap.add_argument("--n-envs", type=int, default=8)
     ap.add_argument("--mask-steps", type=int, default=64, help="steps of the masked rows")
     ap.add_argument("--no-masks", action="store_true", help="skip the rows that need masks")
+    ap.add_argument("--no-joint", action="store_true", help="skip the exact joint mask rows")
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument(
         "--ops", default="all", help="op vocabulary: 'all' or a comma list (valley,mountain,stop)"
@@ -177,9 +193,11 @@ def main() -> None:
     inst = pick_instance(args.task)
     n, m = args.n_envs, args.mask_steps
     head = (
-        f"Env throughput on `{inst}`, ops={args.ops} ({args.steps} steps per run, masked rows "
-        f"{m}; median of {args.repeat}). Targets: single env ≥ 5,000 steps/s with random valid "
-        f"actions, SyncVectorEnv of 8 ≥ 10,000 steps/s."
+        f"Env throughput on `{inst}`, ops={args.ops} ({args.steps} steps per run, random-valid "
+        f"rows {m}; median of {args.repeat}; shared 2-core machine, noisy). Random valid = "
+        "uniform over the exact valid set by rejection from the cheap candidates (see the "
+        "script's docstring). Targets: single env ≥ 5,000 steps/s with random valid "
+        "actions, SyncVectorEnv of 8 ≥ 10,000 steps/s."
     )
     print(head + "\n")
     lines = ["| setting | env-steps/s |", "|---|---|"]
@@ -191,11 +209,8 @@ def main() -> None:
             f"sync x {n}, random unmasked",
             lambda: rate(vector(inst, n, False), args.steps, args.repeat),
         ),
-        ("single, random valid (exact masks)", lambda: rate(random_valid(inst), m, args.repeat)),
-        (
-            f"sync x {n}, random valid (exact masks)",
-            lambda: rate(vector(inst, n, True), m, args.repeat),
-        ),
+        ("single, random valid", lambda: rate(random_valid(inst), m, args.repeat)),
+        (f"sync x {n}, random valid", lambda: rate(vector(inst, n, True), m, args.repeat)),
     ]
     if args.no_masks:
         rows = rows[:3]
@@ -204,6 +219,9 @@ def main() -> None:
         lines.append(f"| {name} | {r:,.0f} |" if r >= 10 else f"| {name} | {r:.2f} |")
         print(lines[-1], flush=True)
     if not args.no_masks:
+        lines.append(f"| cheap mask (ms per state) | {cheap_mask_ms(inst, args.repeat):.3f} |")
+        print(lines[-1], flush=True)
+    if not args.no_masks and not args.no_joint:
         cold, warm = mask_ms(inst, args.repeat)
         lines.append(f"| joint mask, cold (ms per state) | {cold:.1f} |")
         lines.append(f"| joint mask, warm cache (ms per state) | {warm:.3f} |")
@@ -213,7 +231,10 @@ def main() -> None:
 
         cmd = "python benchmarks/env_throughput.py " + " ".join(sys.argv[1:])
         write_section(
-            f"Env throughput ({args.ops} ops)", "\n".join(lines), command=cmd.strip(), notes=head
+            f"Env throughput ({inst.split('/')[0]}, {args.ops} ops)",
+            "\n".join(lines),
+            command=cmd.strip(),
+            notes=head,
         )
 
 

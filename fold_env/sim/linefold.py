@@ -53,6 +53,7 @@ __all__ = [
     "geometry_of",
     "layer_assignment",
     "line_through",
+    "lines_clearly_cut",
     "reflect_moving",
     "select_moving",
     "side_of_faces",
@@ -93,6 +94,49 @@ def side_of_faces(state: FoldState, n: np.ndarray, d: float) -> tuple[np.ndarray
     vals = s.take(_cp_geometry(cp).fv_t)  # (K, F), padded with repeated corners
     side = (vals.min(axis=0) >= 0).view(np.int8) - (vals.max(axis=0) <= 0).view(np.int8)
     return side, s
+
+
+#: Margin (relative to the CP's scale) of :func:`lines_clearly_cut`: 100x the on-line
+#: tolerance, so that a crossing it reports survives any rounding difference between its
+#: batched arithmetic and :func:`side_of_faces`'s (those are ~1e-16 of the scale).
+CLEAR_CUT_RTOL = 1e-7
+
+
+def lines_clearly_cut(state: FoldState, edges: np.ndarray) -> np.ndarray:
+    """Per edge of ``edges``: does the line through its folded image *clearly* cross a
+    face (a corner more than ``CLEAR_CUT_RTOL · scale`` on each side)?
+
+    A necessary condition, batched over edges, for the cheap action masks: where it is
+    True, :func:`side_of_faces` of that line marks the face crossed, so a scope-``all``
+    fold along it answers ``line_cuts_face``. Where it is False the fold may still be
+    refused (a crossing within the margin, a tear, the layers): callers must treat False
+    as "unknown", never as "valid". Chunked so that memory stays bounded on large CPs.
+    """
+    cp = state.cp
+    edges = np.asarray(edges, dtype=np.int64)
+    out = np.zeros(len(edges), dtype=bool)
+    if len(edges) == 0 or cp.n_faces == 0:
+        return out
+    vf = state.vertices_folded
+    geo = _cp_geometry(cp)
+    p = vf.take(geo.ev0.take(edges), axis=0)
+    q = vf.take(geo.ev1.take(edges), axis=0)
+    dx, dy = q[:, 0] - p[:, 0], q[:, 1] - p[:, 1]
+    norm = np.hypot(dx, dy)
+    nx, ny = -dy / norm, dx / norm
+    d = nx * p[:, 0] + ny * p[:, 1]
+    margin = CLEAR_CUT_RTOL * cp.scale
+    k, n_f = geo.fv_t.shape
+    step = max(1, (1 << 20) // max(1, k * n_f))
+    x, y = vf[:, 0], vf[:, 1]
+    for a in range(0, len(edges), step):
+        b = min(len(edges), a + step)
+        s = np.multiply.outer(nx[a:b], x)
+        s += np.multiply.outer(ny[a:b], y)
+        s -= d[a:b, None]
+        vals = s.take(geo.fv_t, axis=1)  # (chunk, K, F)
+        out[a:b] = ((vals.max(axis=1) > margin) & (vals.min(axis=1) < -margin)).any(axis=1)
+    return out
 
 
 def _edges_on_line(cp: CreasePattern, s: np.ndarray) -> np.ndarray:

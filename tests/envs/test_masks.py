@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from fold_env.envs import OrigamiEnv
-from fold_env.envs.origami.masks import MaskComputer, action_table, factorize
+from fold_env.envs.origami.masks import MaskComputer, action_table, factorize, factorize_rows
 from fold_env.sim.actions import OPS, FoldAction, Op, uses_slots
 from fold_env.sim.level0 import Level0Sim
 from fold_env.tasks import get_instance, list_instances
@@ -87,7 +87,7 @@ def test_stop_always_valid_and_padding_masked():
 
 
 def test_factorized_mask_is_the_projection_over_slot_users():
-    env = OrigamiEnv(instance=list_instances(category="dog_face")[0], **SMALL)
+    env = OrigamiEnv(instance=list_instances(category="dog_face")[0], **SMALL, mask_mode="exact")
     env.reset(seed=0)
     joint = env.joint_action_mask()
     fac = env.action_masks()
@@ -126,3 +126,67 @@ def test_cache_reuses_masks_across_step_counts():
     env.set_state(inst.start.evolve(t=7))  # same configuration, later step
     env.joint_action_mask()
     assert env.masker.stats["cache_hits"] > hits
+
+
+LINE_OPS = ("valley", "mountain", "precrease", "unfold", "turn_over", "rotate", "stop")
+
+
+@pytest.mark.parametrize(
+    "category,iid,ops", [("dog_face", 0, None), ("dog_face", 5, None), ("crane", 0, LINE_OPS)]
+)
+def test_cheap_candidates_contain_every_valid_action(category, iid, ops):
+    """The default (cheap) mask never masks out a valid action: on expert and random-walk
+    states, the candidate set contains the exact valid set, and the factorized mask
+    contains the exact mask's projection. (The crane runs the line ops only, on the first
+    expert states: its exact all-op masks take seconds per state.)"""
+    inst = list_instances(category=category)[iid]
+    kw = SMALL if category == "dog_face" else {}
+    env = OrigamiEnv(instance=inst, **kw, ops=ops, mask_in_obs=False)
+    if category == "crane":
+        env.reset(seed=iid)
+        states = list(get_instance(inst).states)[:6]
+    else:
+        states = sample_states(env, n_random=3, seed=iid)
+    table = action_table(env.space_spec.ops, env.task.cp.n_edges, env.space_spec.n_angles)
+    pruned = 0
+    for state in states:
+        env.set_state(state)
+        valid = set(env.masker.valid_rows(env.task.cp, state).tolist())
+        cand = set(env.candidate_rows().tolist())
+        assert valid <= cand, sorted(valid - cand)[:5]
+        pruned += len(table) - len(cand)
+        exact = factorize(env.joint_action_mask(), env.space_spec.ops)
+        cheap = env.action_masks()
+        assert not (exact & ~cheap).any()
+        np.testing.assert_array_equal(
+            cheap, factorize_rows(table, env.candidate_rows(), env.space_spec.nvec)
+        )
+    assert pruned > 0  # the cheap conditions do reject something
+
+
+def test_factorize_rows_equals_factorize():
+    env = OrigamiEnv(instance=list_instances(category="dog_face")[1], **SMALL, mask_in_obs=False)
+    env.reset(seed=0)
+    table = action_table(env.space_spec.ops, env.task.cp.n_edges, env.space_spec.n_angles)
+    rng = np.random.default_rng(0)
+    for rows in (env.masker.valid_rows(env.task.cp, env.state), rng.choice(len(table), 40), []):
+        joint = np.zeros(env.space_spec.joint_shape, dtype=bool)
+        v = table.vectors[np.asarray(rows, dtype=np.int64)]
+        joint[v[:, 0], v[:, 1], v[:, 2], v[:, 3], v[:, 4]] = True
+        np.testing.assert_array_equal(
+            factorize_rows(table, rows, env.space_spec.nvec), factorize(joint, env.space_spec.ops)
+        )
+
+
+def test_sample_valid_action_is_valid_and_covers_the_valid_set():
+    env = OrigamiEnv(instance=list_instances(category="dog_face")[0], **SMALL, mask_in_obs=False)
+    env.reset(seed=0)
+    env.step(env.encode_action(env.task.expert_actions[0]))
+    valid = {tuple(env.encode_action(a)) for a in env.valid_actions()}
+    rng = np.random.default_rng(0)
+    seen = {tuple(env.sample_valid_action(rng)) for _ in range(40 * len(valid))}
+    assert seen == valid  # every draw valid, and (with 40 draws per action) all of them
+    snap = env.get_state()
+    vec = env.sample_valid_action(rng)
+    _, _, _, _, info = env.step(vec)  # the probe's memo answers the step
+    assert info["valid"] and env.state is not snap.state

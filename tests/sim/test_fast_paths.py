@@ -223,3 +223,40 @@ def test_incremental_flap_fold_across_fixed_layers(
         # incremental path (not the rebuild) produced the state
         assert crossed_fixed.any()
         assert len(taken) == 1 and not isinstance(taken[0], str), taken
+
+
+def test_lines_clearly_cut_agrees_with_side_of_faces():
+    """The batched line test used by the cheap env masks: where it says "cut", the
+    simulator's own side_of_faces marks a face crossed (soundness); and away from the
+    margin it finds every crossing."""
+    from pathlib import Path
+
+    from fold_env.sim.linefold import line_through, lines_clearly_cut, side_of_faces
+
+    root = Path(__file__).resolve().parents[2]
+    crane = canonicalize(load(root / "fold_env" / "data" / "crane.fold"))[0]
+    sim = Level0Sim()
+    state = FoldState.initial(crane)
+    states = [state]
+    rng = np.random.default_rng(0)
+    for _ in range(30):  # a few folded states too
+        e = int(rng.integers(crane.n_edges))
+        res = sim.step(crane, states[-1], f"valley e{e} left all 180")
+        if res.valid:
+            states.append(res.next_state)
+    assert len(states) > 1
+    edges = np.arange(crane.n_edges)
+    for st in states:
+        cut = lines_clearly_cut(st, edges)
+        for e in edges.tolist():
+            u, v = crane.edges_vertices[e]
+            n, d = line_through(st.vertices_folded[u], st.vertices_folded[v])
+            side, s = side_of_faces(st, n, d)
+            crossed = bool((side == 0).any())
+            assert crossed >= cut[e], e  # cut implies crossed
+            deep = 1e-6 * crane.scale
+            clear = any(
+                s[list(f)].min() < -deep and s[list(f)].max() > deep for f in crane.faces_vertices
+            )
+            assert cut[e] >= clear, e  # a clear crossing is found
+        assert cut.any()

@@ -16,8 +16,8 @@ from ...sim.level0 import Level0Sim, StepResult
 from ...sim.reasons import Attribution, Reason
 from ...sim.state import FoldState
 from .generator import TaskGenerator
-from .masks import MaskComputer, factorize
-from .observation import graph_observation, padded_observation
+from .masks import CandidateMasker, MaskComputer, action_table, factorize
+from .observation import ObservationBuilder
 from .reward import RewardConfig, goal_distance, step_reward
 from .specs import DEFAULT_E_MAX, DEFAULT_N_MAX, SpaceSpec
 from .types import EnvTask
@@ -75,7 +75,8 @@ class OrigamiEnv(gym.Env):
     edge_mask      MultiBinary(e_max)            1 on real edges
     global         Box(6) float32                cos ψ, sin ψ, turned over, t/T, V/n_max, E/e_max
     goal_tokens    Box(3) int64                  category, tier, setting (1-based; 0 = none)
-    action_mask    MultiBinary(sum(nvec))        the factorized mask (= ``action_masks()``)
+    action_mask    MultiBinary(sum(nvec))        the factorized mask (= ``action_masks()``;
+                                                 cheap superset by default, ``mask_mode``)
     =============  ============================  =============================================
 
     ``OrigamiGraph-v0`` (``obs_mode="graph"``): ``{"graph": GraphInstance(nodes, edges,
@@ -114,7 +115,10 @@ class OrigamiEnv(gym.Env):
     None: the CP's own labels); ``obs_mode`` ("dict"/"graph"); ``goal_conditioned``;
     ``n_max``/``e_max`` caps (``CapExceededError`` when a CP exceeds them); ``ops`` (the op
     vocabulary, must include stop); ``horizon`` (the t/T normalizer; default 32, the
-    registered step limit: pass it too when you change ``max_episode_steps``); ``reward``; ``mask_in_obs``; ``render_mode``
+    registered step limit: pass it too when you change ``max_episode_steps``); ``reward``; ``mask_in_obs``;
+    ``mask_mode`` ("cheap", default: the factorized mask from exact necessary conditions, a
+    superset of the valid actions; "exact": the projection of the exact joint mask, seconds
+    per new state with all ops; see ``docs/design/env-spaces.md``); ``render_mode``
     ("rgb_array", "ansi"); ``verify`` (the simulator's layer checks; keep True).
 
     ## Version history
@@ -145,11 +149,14 @@ class OrigamiEnv(gym.Env):
         horizon: int | None = None,
         reward: RewardConfig | dict[str, float] | None = None,
         mask_in_obs: bool = True,
+        mask_mode: str = "cheap",
         render_mode: str | None = None,
         verify: bool = True,
     ) -> None:
         if obs_mode not in ("dict", "graph"):
             raise ValueError(f"obs_mode must be 'dict' or 'graph', got {obs_mode!r}")
+        if mask_mode not in ("cheap", "exact"):
+            raise ValueError(f"mask_mode must be 'cheap' or 'exact', got {mask_mode!r}")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']}")
         op_tuple = OPS if ops is None else tuple(Op(o) for o in ops)
@@ -159,6 +166,7 @@ class OrigamiEnv(gym.Env):
         self.obs_mode = obs_mode
         self.render_mode = render_mode
         self.mask_in_obs = mask_in_obs
+        self.mask_mode = mask_mode
         self._horizon = horizon
         if isinstance(reward, dict):
             reward = RewardConfig(**reward)
@@ -175,6 +183,12 @@ class OrigamiEnv(gym.Env):
             target=target,
         )
         self.masker = MaskComputer(self.space_spec, self._sim)
+        self.candidates = CandidateMasker(self.space_spec, self._sim)
+        self._build_obs = ObservationBuilder(self.space_spec, obs_mode)
+        # Simulator answers for the current state object (see probe): a deterministic
+        # function memoized, so a rejection sampler's accepted probe is not stepped twice.
+        self._probed_for: FoldState | None = None
+        self._probed: dict[FoldAction, StepResult] = {}
         self.action_space = self.space_spec.action_space()
         self.observation_space = (
             self.space_spec.padded_space() if obs_mode == "dict" else self.space_spec.graph_space()
@@ -232,7 +246,7 @@ class OrigamiEnv(gym.Env):
         if act is None:
             res = self._sim.reject(state, Reason.BAD_TOKEN, Attribution(message=err))
         else:
-            res = self._sim.step(task.cp, state, act)
+            res = self._sim_step(task.cp, state, act)
         return self._advance(act, res)
 
     def step_json(self, action: str | dict[str, Any]) -> tuple[Any, float, bool, bool, dict]:
@@ -248,11 +262,56 @@ class OrigamiEnv(gym.Env):
         except ActionParseError as exc:
             res = self._sim.reject(state, Reason.BAD_TOKEN, Attribution(message=str(exc)))
             return self._advance(None, res)
-        return self._advance(act, self._sim.step(task.cp, state, act))
+        return self._advance(act, self._sim_step(task.cp, state, act))
 
     def action_masks(self) -> np.ndarray:
-        """The factorized mask for MaskablePPO: per-dimension masks concatenated (bool)."""
-        return factorize(self.joint_action_mask(), self.space_spec.ops)
+        """The factorized mask for MaskablePPO: per-dimension masks concatenated (bool).
+
+        ``mask_mode="cheap"`` (default): the projection of the candidate set
+        (:class:`~fold_env.envs.origami.masks.CandidateMasker`: a superset of the valid
+        actions from exact necessary conditions, a few array operations per state; never
+        masks out a valid action). ``"exact"``: the projection of :meth:`joint_action_mask`
+        (runs the simulator, compound completions included, on every candidate of every
+        new state: seconds per state with all ops). A factorized mask cannot be exact
+        anyway: a vector drawn from it may still be jointly invalid (a penalized no-op).
+        """
+        if self.mask_mode == "exact":
+            return factorize(self.joint_action_mask(), self.space_spec.ops)
+        return self.candidates.factorized(self.task.cp, self.state)
+
+    def candidate_rows(self) -> np.ndarray:
+        """Indices into ``action_table(ops, cp.n_edges)`` of the cheap candidate actions
+        (a superset of the valid ones; see :meth:`action_masks`)."""
+        return self.candidates.rows(self.task.cp, self.state)
+
+    def probe(self, action: FoldAction | Any) -> StepResult:
+        """What the simulator answers to ``action`` in the current state, without stepping
+        the env (memoized for the current state: a following :meth:`step` with the same
+        action reuses it)."""
+        if not isinstance(action, FoldAction):
+            act, err = self._decode(action)
+            if act is None:
+                return self._sim.reject(self.state, Reason.BAD_TOKEN, Attribution(message=err))
+            action = act
+        return self._sim_step(self.task.cp, self.state, action)
+
+    def sample_valid_action(self, rng: np.random.Generator) -> np.ndarray:
+        """A uniformly random valid action of the current state (its MultiDiscrete vector).
+
+        Rejection sampling: a candidate (:meth:`candidate_rows`) drawn uniformly, kept if
+        the simulator accepts it (:meth:`probe`), else drawn again. The candidates contain
+        every valid action once (canonical vectors), so the result is uniform over the
+        exact valid set; ``stop`` is always valid, so it ends. The cost is the probes:
+        about (#candidates / #valid) simulator calls per draw, each memoized.
+        """
+        rows = self.candidate_rows()
+        table = action_table(self.space_spec.ops, self.task.cp.n_edges, self.space_spec.n_angles)
+        while True:
+            k = int(rows[int(rng.integers(len(rows)))])
+            o, e, si, sc, an = (int(x) for x in table.vectors[k])
+            act = FoldAction.from_vector([OPS.index(self.space_spec.ops[o]), e, si, sc, an])
+            if self.probe(act).valid:
+                return table.vectors[k].copy()
 
     def joint_action_mask(self) -> np.ndarray:
         """The exact mask over ``(op, edge, side, scope, angle)`` (bool; canonical vectors
@@ -338,7 +397,29 @@ class OrigamiEnv(gym.Env):
         task = self.task
         return goal_distance(state.alpha, task.target_alpha, task.creases)
 
+    def _sim_step(self, cp: CreasePattern, state: FoldState, act: FoldAction) -> StepResult:
+        if self._probed_for is not state:
+            self._probed_for, self._probed = state, {}
+        res = self._probed.get(act)
+        if res is None:
+            res = self._probed[act] = self._sim.step(cp, state, act)
+        return res
+
     def _decode(self, action: Any) -> tuple[FoldAction | None, str]:
+        if isinstance(action, np.ndarray) and action.dtype.kind in "iu" and action.size == 5:
+            # the common case (a sampled MultiDiscrete vector): integers already, so only
+            # the ranges need checking (FoldAction.from_vector checks the slots)
+            o, *rest = action.reshape(-1).tolist()
+            if not 0 <= o < self.space_spec.n_ops:
+                return None, f"op index {o} is out of range"
+            try:
+                full = [OPS.index(self.space_spec.ops[o]), *rest]
+                return FoldAction.from_vector(full, n_edges=self.task.cp.n_edges), ""
+            except ActionParseError as exc:
+                return None, str(exc)
+        return self._decode_slow(action)
+
+    def _decode_slow(self, action: Any) -> tuple[FoldAction | None, str]:
         try:
             vec = np.asarray(action).reshape(-1)
             if vec.shape != (5,) or not np.issubdtype(vec.dtype, np.number):
@@ -370,7 +451,7 @@ class OrigamiEnv(gym.Env):
             d_after=self._distance,
             stop=stop,
         )
-        self._last = {"action": None if act is None else act.to_dict(), "reason": res.reason.value}
+        self._last = {"action": act, "reason": res.reason.value}
         obs, info = self._observe(act, res)
         info["success"] = info["is_success"] = bool(stop and self._distance == 0.0)
         return obs, reward, stop, False, info
@@ -382,15 +463,19 @@ class OrigamiEnv(gym.Env):
         task, state = self.task, self.state
         n_mask = int(self.space_spec.nvec.sum())
         mask = self.action_masks() if self.mask_in_obs else np.zeros(n_mask, dtype=bool)
-        build = padded_observation if self.obs_mode == "dict" else graph_observation
-        obs = build(task, state, self.space_spec, mask, self._elapsed, self.horizon)
+        obs = self._build_obs(task, state, mask, self._elapsed, self.horizon)
         affected = np.zeros(self.space_spec.e_max, dtype=bool)
         if res is not None:
             affected[: len(res.mask)] = res.mask
         info: dict[str, Any] = {
             "reason": "reset" if res is None else res.reason.value,
             "valid": True if res is None else bool(res.valid),
-            "attribution": Attribution().to_dict() if res is None else res.info["attribution"],
+            # a copy: a memoized answer (probe) would otherwise share it between steps
+            "attribution": Attribution().to_dict()
+            if res is None
+            else {
+                k: list(v) if isinstance(v, list) else v for k, v in res.info["attribution"].items()
+            },
             "affected_mask": affected,
             "goal_distance": float(self._distance),
             "success": False,
@@ -411,6 +496,7 @@ class OrigamiEnv(gym.Env):
         folded = int(np.count_nonzero(creases & (np.abs(state.alpha) > 0)))
         counts = {c: int(np.count_nonzero(z[creases] == c)) for c in ("V", "M", "F", "U")}
         act = self._last.get("action")
+        act = act.to_dict() if isinstance(act, FoldAction) else act
         lines = [
             f"Origami-v0  {task.id}",
             f"step {self._elapsed}  (valid steps t={state.t})  psi={state.psi * 45}°"

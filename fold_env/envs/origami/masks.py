@@ -49,16 +49,24 @@ import numpy as np
 from ...cp.pattern import CreasePattern
 from ...sim.actions import ANGLE_BINS, OPS, ROTATE_BINS, FoldAction, Op, Scope, Side, uses_slots
 from ...sim.level0 import Level0Sim
-from ...sim.linefold import LineFoldOutcome, line_through, select_moving, side_of_faces
+from ...sim.linefold import (
+    LineFoldOutcome,
+    line_through,
+    lines_clearly_cut,
+    select_moving,
+    side_of_faces,
+)
 from ...sim.reasons import Reason
 from ...sim.state import FoldState
 from .specs import SpaceSpec
 
 __all__ = [
     "ActionTable",
+    "CandidateMasker",
     "MaskComputer",
     "action_table",
     "factorize",
+    "factorize_rows",
 ]
 
 #: Line ops whose flat result depends only on the fold line, the swing and the moving set.
@@ -253,6 +261,140 @@ class MaskComputer:
 def _state_key(state: FoldState) -> bytes:
     """The state's canonical key without its step counter (the simulator ignores t)."""
     return state.key if state.t == 0 else state.evolve(t=0).key
+
+
+def factorize_rows(table: ActionTable, rows: np.ndarray, nvec: np.ndarray) -> np.ndarray:
+    """:func:`factorize` of the joint mask whose True entries are ``table``'s ``rows``
+    (the same result, without building the joint array)."""
+    v = table.vectors.take(np.asarray(rows, dtype=np.int64), axis=0)
+    users = _slot_users(table)
+    parts = []
+    for dim in range(5):
+        m = np.zeros(int(nvec[dim]), dtype=bool)
+        sel = v[:, 0] if dim == 0 else v[users[dim - 1].take(v[:, 0]), dim]
+        m[sel] = True
+        if dim and not m.any():  # as factorize: an unused slot dimension gets index 0
+            m[0] = True
+        parts.append(m)
+    return np.concatenate(parts)
+
+
+@lru_cache(maxsize=64)
+def _slot_users_cached(ops: tuple[Op, ...]) -> tuple[np.ndarray, ...]:
+    return tuple(np.array([uses_slots(op)[slot] for op in ops]) for slot in range(4))
+
+
+def _slot_users(table: ActionTable) -> tuple[np.ndarray, ...]:
+    """Per slot (edge, side, scope, angle): per op index, does the op use it."""
+    return _slot_users_cached(table.ops)
+
+
+class CandidateMasker:
+    """The cheap action mask: a superset of the valid actions from exact necessary
+    conditions, in a few array operations per state (no simulator call per candidate).
+
+    A canonical action is a *candidate* unless one of these proves the simulator refuses it:
+
+    * its seed edge is the paper's outline (``edge_not_crease``);
+    * its (op, side, scope, angle) is one the simulator answers ``unsupported`` (probed once
+      per CP and vocabulary on the unfolded sheet; that answer depends on the op, scope
+      and angle alone);
+    * ``unfold`` of an edge that is not folded, ``precrease`` of one that is, a compound op
+      that folds only precreased creases on an uncreased seed (``precondition``);
+    * a scope-``all`` valley / mountain / precrease whose fold line clearly crosses a face
+      (``line_cuts_face``; :func:`~fold_env.sim.linefold.lines_clearly_cut`).
+
+    Every valid action is a candidate (the tests check this against the exact mask); a
+    candidate may still be refused (layers, tears, compound completions). The rows are
+    kept for the last state object asked (an invalid step keeps the state object).
+    """
+
+    def __init__(self, spec: SpaceSpec, sim: Level0Sim) -> None:
+        self.spec = spec
+        self.sim = sim
+        self._static: weakref.WeakKeyDictionary[CreasePattern, dict] = weakref.WeakKeyDictionary()
+        self._last: tuple[FoldState | None, np.ndarray | None] = (None, None)
+
+    def rows(self, cp: CreasePattern, state: FoldState) -> np.ndarray:
+        """Indices into ``action_table(ops, cp.n_edges)`` of the candidate actions."""
+        last_state, last_rows = self._last
+        if last_state is state and last_rows is not None:
+            return last_rows
+        st = self._static_of(cp)
+        cand = st["ok"].copy()
+        alpha, rho = state.alpha, state.rho
+        e = st["edge"]
+        for rows, bad in (
+            (st["unfold"], np.abs(alpha) < 180.0 - 1e-9),
+            (st["precrease"], alpha != 0.0),
+            (st["precreased_only"], rho <= 0),
+        ):
+            if len(rows):
+                cand[rows[bad.take(e.take(rows))]] = False
+        line_rows = st["line_all"]
+        if len(line_rows):
+            line_rows = line_rows[cand.take(line_rows)]
+            seeds, inv = np.unique(e.take(line_rows), return_inverse=True)
+            cut = lines_clearly_cut(state, seeds)
+            cand[line_rows[cut.take(inv)]] = False
+        out = np.flatnonzero(cand)
+        out.setflags(write=False)
+        self._last = (state, out)
+        return out
+
+    def factorized(self, cp: CreasePattern, state: FoldState) -> np.ndarray:
+        """MaskablePPO's per-dimension mask of the candidates (bool)."""
+        table = action_table(self.spec.ops, cp.n_edges, self.spec.n_angles)
+        return factorize_rows(table, self.rows(cp, state), self.spec.nvec)
+
+    def _static_of(self, cp: CreasePattern) -> dict:
+        got = self._static.get(cp)
+        if got is not None:
+            return got
+        table = action_table(self.spec.ops, cp.n_edges, self.spec.n_angles)
+        vec = table.vectors
+        ops = self.spec.ops
+        op_of = np.array([OPS.index(o) for o in ops], dtype=np.int64).take(vec[:, 0])
+        edge = vec[:, 1]
+        creases = ~(np.asarray(cp.edges_is_boundary) | (cp.edges_assignment == "B"))
+        ok = ~table.uses_edge | creases.take(edge)
+        # unsupported (op, side, scope, angle): probe each once with one crease
+        probe_edge = int(np.flatnonzero(creases)[0]) if creases.any() else 0
+        start = FoldState.initial(cp)
+        combos, inv = np.unique(vec[:, [0, 2, 3, 4]], axis=0, return_inverse=True)
+        inv = inv.reshape(-1)
+        unsupported = np.zeros(len(combos), dtype=bool)
+        for c, (o, si, sc, an) in enumerate(combos.tolist()):
+            act = table_action(ops, o, probe_edge, si, sc, an)
+            res = self.sim.step(cp, start, act)
+            unsupported[c] = res.reason is Reason.UNSUPPORTED
+        ok &= ~unsupported.take(inv)
+
+        def rows_of(*wanted: Op, scope_all: bool = False) -> np.ndarray:
+            codes = [OPS.index(o) for o in wanted]
+            sel = np.isin(op_of, codes) & ok
+            if scope_all:
+                sel &= vec[:, 3] == 0
+            return np.flatnonzero(sel)
+
+        from ...sim import completion  # its precreased-only ops, when it names them
+
+        precreased = tuple(getattr(completion, "_PRECREASED_ONLY", ()))
+        got = {
+            "ok": ok,
+            "edge": edge,
+            "unfold": rows_of(Op.UNFOLD),
+            "precrease": rows_of(Op.PRECREASE),
+            "precreased_only": rows_of(*precreased),
+            "line_all": rows_of(Op.VALLEY, Op.MOUNTAIN, Op.PRECREASE, scope_all=True),
+        }
+        self._static[cp] = got
+        return got
+
+
+def table_action(ops: tuple[Op, ...], o: int, e: int, si: int, sc: int, an: int) -> FoldAction:
+    """The action ``[o, e, si, sc, an]`` of an op vocabulary (op index into ``ops``)."""
+    return FoldAction.from_vector([OPS.index(ops[o]), e, si, sc, an])
 
 
 def factorize(joint: np.ndarray, ops: tuple[Op, ...]) -> np.ndarray:

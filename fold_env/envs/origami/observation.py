@@ -18,23 +18,37 @@ from ...sim.state import FoldState
 from .specs import EDGE_FEATURES, FEATURE_BOUND, NODE_FEATURES, Z_CLASSES, SpaceSpec
 from .types import EnvTask
 
-__all__ = ["graph_observation", "node_edge_features", "padded_observation"]
+__all__ = ["ObservationBuilder", "graph_observation", "node_edge_features", "padded_observation"]
 
 _N_E = len(EDGE_FEATURES)
 _Z_INDEX = {c: i for i, c in enumerate(Z_CLASSES)}
 
-#: Per CP: (paper node features, constant edge features, edge_index); CP-only data.
+#: Per CP: (paper node features, constant edge features, diameter, outline mask); CP-only.
 _CP_CACHE: weakref.WeakKeyDictionary[CreasePattern, tuple] = weakref.WeakKeyDictionary()
 
 
 def _one_hot(labels: np.ndarray) -> np.ndarray:
     idx = np.array([_Z_INDEX.get(str(z), _Z_INDEX["U"]) for z in labels], dtype=np.int64)
-    out = np.zeros((len(labels), len(Z_CLASSES)), dtype=np.float32)
-    out[np.arange(len(labels)), idx] = 1.0
+    return _one_hot_index(idx)
+
+
+def _one_hot_index(idx: np.ndarray) -> np.ndarray:
+    out = np.zeros((len(idx), len(Z_CLASSES)), dtype=np.float32)
+    out[np.arange(len(idx)), idx] = 1.0
     return out
 
 
-def _cp_constants(cp: CreasePattern) -> tuple[np.ndarray, np.ndarray, float]:
+def _z_index(state: FoldState, boundary: np.ndarray) -> np.ndarray:
+    """Index into :data:`Z_CLASSES` of every edge's current crease type, from α and ρ
+    with array ops (the same classes as :attr:`FoldState.z`, without its per-edge string
+    array: building the one-hot from strings was the observation's main cost)."""
+    alpha = state.alpha
+    flat = np.where(state.rho > 0, _Z_INDEX["F"], _Z_INDEX["U"])
+    flat[boundary] = _Z_INDEX["B"]
+    return np.where(alpha > 0, _Z_INDEX["V"], np.where(alpha < 0, _Z_INDEX["M"], flat))
+
+
+def _cp_constants(cp: CreasePattern) -> tuple[np.ndarray, np.ndarray, float, np.ndarray]:
     got = _CP_CACHE.get(cp)
     if got is None:
         xy = np.asarray(cp.vertices_coords, dtype=float)[:, :2]
@@ -50,9 +64,11 @@ def _cp_constants(cp: CreasePattern) -> tuple[np.ndarray, np.ndarray, float]:
         edges[:, 12] = length / diam
         vec = np.asarray(cp.edges_vector, dtype=float)[:, :2]
         edges[:, 13:15] = vec / np.maximum(length, 1e-300)[:, None]
-        for a in (nodes, edges):
+        # FoldState.z's B: a flat edge labelled B (outline flags alone do not make a B)
+        b_label = np.asarray(cp.edges_assignment == "B")
+        for a in (nodes, edges, b_label):
             a.setflags(write=False)
-        got = (nodes, edges, diam)
+        got = (nodes, edges, diam, b_label)
         _CP_CACHE[cp] = got
     return got
 
@@ -62,7 +78,7 @@ def node_edge_features(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Unpadded ``(node_feats (V, F_N), edge_feats (E, F_E))`` of a state, fresh arrays."""
     cp = task.cp
-    nodes_c, edges_c, diam = _cp_constants(cp)
+    nodes_c, edges_c, diam, b_label = _cp_constants(cp)
     nodes = nodes_c.copy()
     fv = np.asarray(state.vertices_view, dtype=float)
     lo, hi = fv.min(axis=0), fv.max(axis=0)
@@ -71,7 +87,7 @@ def node_edge_features(
     edges[:, :_N_E] = edges_c
     edges[:, 0] = state.alpha / 180.0
     edges[:, 1] = state.rho
-    edges[:, 2:7] = _one_hot(state.z)
+    edges[:, 2:7] = _one_hot_index(_z_index(state, b_label))
     ev = cp.edges_vertices
     fvec = fv[ev[:, 1]] - fv[ev[:, 0]]
     flen = np.hypot(fvec[:, 0], fvec[:, 1])
@@ -160,3 +176,79 @@ def graph_observation(
         "goal_tokens": np.array(task.goal_tokens, dtype=np.int64),
         "action_mask": np.asarray(action_mask, dtype=np.int8).copy(),
     }
+
+
+class ObservationBuilder:
+    """Builds one env's observations, reusing the state-dependent rows while the state
+    object stays the same (an invalid action is a no-op: the next observation differs only
+    in ``global``'s t/T and in the mask) and the per-task padded constants across states.
+
+    Every call still hands out fresh arrays (copies of the kept ones): Gymnasium's checker
+    and callers that keep observations need that. The kept arrays are never handed out.
+    """
+
+    def __init__(self, spec: SpaceSpec, mode: str = "dict") -> None:
+        if mode not in ("dict", "graph"):
+            raise ValueError(f"mode must be 'dict' or 'graph', got {mode!r}")
+        self.spec = spec
+        self.mode = mode
+        self._task: EnvTask | None = None
+        self._task_parts: dict[str, np.ndarray] = {}
+        self._state: FoldState | None = None
+        self._state_parts: dict[str, np.ndarray] = {}
+
+    def __call__(
+        self,
+        task: EnvTask,
+        state: FoldState,
+        action_mask: np.ndarray,
+        elapsed: int,
+        t_max: int | None,
+    ) -> dict[str, object]:
+        spec = self.spec
+        if task is not self._task:
+            self._task, self._state = task, None
+            self._task_parts = {"goal_tokens": np.array(task.goal_tokens, dtype=np.int64)}
+            if self.mode == "dict":
+                n_v, n_e = task.cp.n_vertices, task.cp.n_edges
+                edge_index = np.zeros((spec.e_max, 2), dtype=np.int64)
+                edge_index[:n_e] = task.cp.edges_vertices
+                node_mask = np.zeros(spec.n_max, dtype=np.int8)
+                node_mask[:n_v] = 1
+                edge_mask = np.zeros(spec.e_max, dtype=np.int8)
+                edge_mask[:n_e] = 1
+                self._task_parts.update(
+                    edge_index=edge_index, node_mask=node_mask, edge_mask=edge_mask
+                )
+            else:
+                self._task_parts["edge_links"] = np.array(task.cp.edges_vertices, dtype=np.int64)
+        if state is not self._state:
+            nodes, edges = node_edge_features(task, state, spec)
+            if self.mode == "dict":
+                node_feats = np.zeros((spec.n_max, nodes.shape[1]), dtype=np.float32)
+                node_feats[: len(nodes)] = nodes
+                edge_feats = np.zeros((spec.e_max, edges.shape[1]), dtype=np.float32)
+                edge_feats[: len(edges)] = edges
+                nodes, edges = node_feats, edge_feats
+            self._state, self._state_parts = state, {"nodes": nodes, "edges": edges}
+        sp, tp = self._state_parts, self._task_parts
+        common = {
+            "global": global_features(task, state, spec, elapsed, t_max),
+            "goal_tokens": tp["goal_tokens"].copy(),
+            "action_mask": np.array(action_mask, dtype=np.int8),
+        }
+        if self.mode == "graph":
+            graph = GraphInstance(
+                nodes=sp["nodes"].copy(),
+                edges=sp["edges"].copy(),
+                edge_links=tp["edge_links"].copy(),
+            )
+            return {"graph": graph, **common}
+        return {
+            "node_feats": sp["nodes"].copy(),
+            "edge_feats": sp["edges"].copy(),
+            "edge_index": tp["edge_index"].copy(),
+            "node_mask": tp["node_mask"].copy(),
+            "edge_mask": tp["edge_mask"].copy(),
+            **common,
+        }

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -33,8 +34,11 @@ class EnvTask:
     category: str | None = None
     tier: str | None = None
 
-    @property
+    @cached_property
     def creases(self) -> np.ndarray:
-        """Edge mask of the CP's creases (every edge that is not the paper's outline)."""
+        """Edge mask of the CP's creases (every edge that is not the paper's outline;
+        read-only, computed once: the goal distance reads it every step)."""
         cp = self.cp
-        return ~(np.asarray(cp.edges_is_boundary) | (cp.edges_assignment == "B"))
+        out = ~(np.asarray(cp.edges_is_boundary) | (cp.edges_assignment == "B"))
+        out.setflags(write=False)
+        return out
