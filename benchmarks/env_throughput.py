@@ -13,7 +13,8 @@ Rows (median over ``--repeat`` runs, one process, on whatever cores the machine 
   the simulator accepts it (``env.sample_valid_action``; each probe is memoized for the
   state, so the kept one is not simulated twice). ``stop`` is one valid action like the
   others (episodes end when it is drawn). The default (cheap) factorized mask is in the
-  observation; the probes are counted in the time;
+  observation; the probes are counted in the time; a run stops after ``BUDGET_S`` (30 s)
+  and counts the steps it did;
 * ``sync x N`` — the same random policies in a ``SyncVectorEnv`` of ``--n-envs`` envs
   (env-steps/s, summed over envs);
 * ``cheap mask`` — one ``action_masks()`` (default ``mask_mode="cheap"``) on the expert's
@@ -60,6 +61,11 @@ def make(instance: str, **kw):
     return gym.make("Origami-v0", instance=instance, max_episode_steps=32, ops=OPS, **kw)
 
 
+#: Wall-clock budget (s) of one run of a random-valid row: a run stops early (counting the
+#: steps it did) so that the slow rows still report a rate in bounded time.
+BUDGET_S = 30.0
+
+
 def rate(fn, steps: int, repeat: int) -> float:
     out = []
     for _ in range(repeat):
@@ -67,6 +73,10 @@ def rate(fn, steps: int, repeat: int) -> float:
         n = fn(steps)
         out.append(n / (time.perf_counter() - t))
     return statistics.median(out)
+
+
+def _over(t0: float) -> bool:
+    return time.perf_counter() - t0 > BUDGET_S
 
 
 def expert_replay(instance: str):
@@ -111,10 +121,13 @@ def random_valid(instance: str):
     rng = np.random.default_rng(0)
 
     def run(steps: int) -> int:
-        for _ in range(steps):
+        t0 = time.perf_counter()
+        for k in range(steps):
             _, _, term, trunc, _ = env.step(base.sample_valid_action(rng))
             if term or trunc:
                 env.reset()
+            if _over(t0):
+                return k + 1
         return steps
 
     return run
@@ -129,7 +142,10 @@ def vector(instance: str, n_envs: int, valid: bool):
 
     def run(steps: int) -> int:
         n = max(1, steps // n_envs)
-        for _ in range(n):
+        t0 = time.perf_counter()
+        for k in range(n):
+            if valid and k and _over(t0):
+                return k * n_envs
             if valid:
                 action = np.stack([env.unwrapped.sample_valid_action(rng) for env in vec.envs])
             else:
