@@ -12,8 +12,8 @@ Parameters: ``keel`` — the keel's depth at the tail (the wing line runs from t
 x = 1/2 + keel on the tail edge; the reference has 1/8); ``dart`` — whether the slanted
 edges are narrowed a second time (steps 4–5; without them the plane has the wide nose of
 the basic glider); ``wing`` — the wing line tapers from the nose (the reference) or runs
-parallel to the keel. 6 × 2 × 2 = 24 settings; OOD: the deepest keel (3/16, range
-extrapolation) never appears in training (4 settings, 17 %).
+parallel to the keel. 7 × 2 × 2 = 28 settings; OOD: the deepest keel (3/16, range
+extrapolation) never appears in training (4 settings, 14 %).
 """
 
 from __future__ import annotations
@@ -73,9 +73,10 @@ CATEGORY = Category(
     params=(
         Param(
             "keel",
-            (0.125, 0.09375, 0.109375, 0.140625, 0.15625),
+            (0.125, 0.09375, 0.109375, 0.140625, 0.15625, 0.078125),
             ood=(0.1875,),
             words={
+                0.078125: "with a very shallow keel",
                 0.09375: "with a shallow keel",
                 0.109375: "with a fairly shallow keel",
                 0.140625: "with a fairly deep keel",

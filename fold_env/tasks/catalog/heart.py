@@ -21,8 +21,8 @@ wider, flatter heart); ``lobe`` — the corner cuts' legs as a fraction of the l
 (1 − t)/2 (1 in the reference, 1/8 of the square); ``dip`` — the inner corners' legs as a
 multiple of the outer ones' (1 in the reference; larger makes the dip between the lobes
 deeper).
-5 × 3 × 2 = 30 settings; OOD: the highest first fold (t = 0.8, range extrapolation: a
-narrower heart than any in training) never appears in training (6 settings, 20 %).
+5 × 3 × 3 = 45 settings; OOD: the highest first fold (t = 0.8, range extrapolation: a
+narrower heart than any in training) never appears in training (9 settings, 20 %).
 """
 
 from __future__ import annotations
@@ -81,7 +81,14 @@ CATEGORY = Category(
         Param(
             "lobe", (1.0, 0.5, 0.75), words={0.5: "with square lobes", 0.75: "with squarish lobes"}
         ),
-        Param("dip", (1.0, 1.5), words={1.5: "with a deep dip between the lobes"}),
+        Param(
+            "dip",
+            (1.0, 1.5, 0.75),
+            words={
+                1.5: "with a deep dip between the lobes",
+                0.75: "with a shallow dip between the lobes",
+            },
+        ),
     ),
     program=program,
     ood_doc="top = 0.8 (a first fold higher than any in training: a narrower heart) is held out.",

@@ -14,8 +14,8 @@ same for the head (1/16 in the reference; ``0`` leaves the head unfolded). Every
 the kite and of the narrowing runs through (0, 0), so each layer near the spine is a
 linear image of the paper there: the paper point (s, s·tan 3π/16) lies on the 45° line
 through the spine point (s, s) for every s, which is why one formula serves every setting.
-6 × 4 = 24 settings; OOD: the longest neck (s = 9/16, range extrapolation) never appears
-in training (4 settings, 17 %).
+6 × 5 = 30 settings; OOD: the longest neck (s = 9/16, range extrapolation) never appears
+in training (5 settings, 17 %).
 """
 
 from __future__ import annotations
@@ -73,8 +73,9 @@ CATEGORY = Category(
         ),
         Param(
             "head",
-            (0.0625, 0.0, 0.09375, 0.125),
+            (0.0625, 0.0, 0.09375, 0.125, 0.03125),
             words={
+                0.03125: "with a short head",
                 0.0: "without a head fold",
                 0.09375: "with a long head",
                 0.125: "with a very long head",
