@@ -38,6 +38,18 @@ changes with it by one rule (SPEC §3, ``docs/ops.md``), never by per-model code
    keeps its isometry, the geometry must close, a layer order must exist (old orders fixed
    or preferred as in a line-mode collapse). A candidate that fails is dropped and the
    search goes on with the next one.
+   **Reduction.** The best candidate is then reduced to its *sub-completion* (each of its
+   changed edges keeps its old value or takes the candidate's; every vertex flat, the
+   signature, the refold as above) that moves the fewest creases *away* from their labels
+   (Σ of the positive terms of the cost), then is closest to the labels, then changes the
+   fewest edges. The cost of step 2 lets a completion trade away-moves for gains elsewhere,
+   which a fold needs (the crane's preliminary base folds precreases that end flat) but
+   which also lets it *bridge* to an unrelated part of the pattern (pinwheel: three creases
+   moved off their labels let the other side's double squash come along). A bridge is a
+   set of away-moves that the seed's own fold does not need, so dropping it leaves a
+   sub-completion with fewer of them; a completion that moves nothing away from its
+   labels is its own reduction (a box-pleated relief's collapse is not cut down to a
+   single pleat).
 6. **Caps.** At most ``nodes`` local assignments and ``checks`` refolds are tried, and a
    vertex may have at most ``vertex_options`` value combinations; past a cap the op fails
    with ``precondition`` naming the vertices where the search stood (no best-so-far is
@@ -99,10 +111,14 @@ class SearchLimits:
     assignments, and their number depends on the order the vertices are reached in, i.e.
     on the CP's indexing: the crane's petal fold needs about 13 000 – 29 000 of them
     depending on the symmetry. ``nodes`` leaves room above that (a symmetric instance must
-    not fail where the identity succeeds)."""
+    not fail where the identity succeeds). Refolds: after the first valid completion the
+    search still refolds every cheaper candidate, and on a tessellation most of those
+    bridge to another part of the pattern and have no layer order — the 5×4 Miura-ori's
+    final collapse refolds 42 from every seed before its best is proven; ``checks``
+    leaves room above that."""
 
     nodes: int = 60_000
-    checks: int = 24
+    checks: int = 64
     vertex_options: int = 3**9
 
 
@@ -256,6 +272,11 @@ def _zval(z: str) -> float | None:
     return {"V": 180.0, "M": -180.0, "F": 0.0, "B": 0.0}.get(z)
 
 
+def _dist(x: float, zv: float | None) -> int:
+    """d(x, z₀): steps between a value and the label on M – flat – V (U: neutral)."""
+    return 0 if zv is None else round(abs(x - zv) / 180.0)
+
+
 @dataclass
 class _VertexTables:
     """Per-CP data of the local test (geometry only, shared by every search on the CP)."""
@@ -357,13 +378,17 @@ class _Search:
         alpha, rho, z0 = st.alpha.tolist(), st.rho.tolist(), cp.edges_assignment.tolist()
         boundary = cp.edges_is_boundary.tolist()
         within = self.within.tolist() if self.within is not None else None
+        away_weight = 4 * cp.n_edges + 1  # > the largest difference of two label costs
         for e in range(cp.n_edges):
             a = float(alpha[e])
             zv = _zval(z0[e])
             if within is not None:
                 dom_w = (a, float(within[e])) if within[e] != a else (a,)
                 self.domain.append(dom_w)
-                self.cost.append({x: 0 for x in dom_w})
+                # The reduction's order (module docstring, step 5): away-moves first, then
+                # the label cost, as one integer (|Σ label cost| < away_weight).
+                base = {x: _dist(x, zv) - _dist(a, zv) for x in dom_w}
+                self.cost.append({x: away_weight * max(0, c) + c for x, c in base.items()})
                 continue
             if boundary[e] or z0[e] == "B":
                 dom: tuple[float, ...] = (a,)
@@ -374,10 +399,7 @@ class _Search:
             else:
                 dom = (a, zv) if a != zv else (a,)
 
-            def dist(x: float, zv: float | None = zv) -> int:
-                return 0 if zv is None else round(abs(x - zv) / 180.0)
-
-            c = {x: dist(x) - dist(a) for x in dom}
+            c = {x: _dist(x, zv) - _dist(a, zv) for x in dom}
             self.domain.append(tuple(sorted(dom, key=lambda x, c=c, a=a: (c[x], x != a, x))))
             self.cost.append(c)
         self.alpha = alpha
@@ -610,8 +632,9 @@ def complete(
         )
     if search.best_out is not None:
         assert search.best_alpha is not None
-        # Step 5b: the smallest sub-completion of the best one (same values on a subset of
-        # its changed edges) that is itself a completion; the best one if there is none.
+        # Step 5, reduction: the sub-completion of the best one (same values on a subset
+        # of its changed edges) with the fewest away-moves, then the lowest cost, then
+        # the fewest changes; the best one itself if no smaller one is as good.
         sub = _Search(state, op, seed, root, limits or SearchLimits(), verify, search.best_alpha)
         sub.run()
         if sub.capped:

@@ -29,7 +29,8 @@ the program there:
    action is kept if it is valid and every crease it changes takes the step's target
    value (a part of the step), and the rest of the step is grounded from its result, in
    the same fixed order (changed edge, op — line ops, then compound ops —, side, scope),
-   depth first, within a fixed budget of simulator trials. The actions of one step are
+   depth first, within a fixed budget of simulator trials (once it is spent, the first
+   parts already tried are still completed by one action each). The actions of one step are
    recorded with its index (``GroundedProgram.steps``).
 """
 
@@ -169,12 +170,14 @@ def _find_split(
             found = _find_action(sim, cp, nxt, target)
             if found is not None:
                 return [(action, result), found]
-            if depth > 2:
+            # The budget bounds the trials, not the candidates already tried: once it is
+            # spent no deeper split is searched, but the remaining candidates of this level
+            # are still completed by one action each (a deeper branch tried first must not
+            # use up the budget that the later two-action split needs; Miura-ori 4×3).
+            if depth > 2 and budget[0] > 0:
                 rest = go(nxt, depth - 1)
                 if rest is not None:
                     return [(action, result), *rest]
-            if budget[0] <= 0:
-                return None
         return None
 
     if target.flipped != state.flipped or target.psi != state.psi:

@@ -10,6 +10,15 @@
   grounds to several token actions, each a part of the step.
 * crane under flip_x: the petal fold's completion search order follows the CP's indexing,
   and proving the best completion took more local assignments than the old cap.
+* box-pleated relief: the collapse of a plaid of pleats moves no crease away from its
+  label; the reduction to the *smallest* sub-completion cut it down to one pleat, so only
+  the single-row layouts grounded (as several collapses). The reduction now minimises
+  the away-moves first, and an away-free completion is kept whole: one collapse.
+* Miura-ori 4×3: the final collapse changes two parts of the pattern that share no
+  vertex; the split search spent its trial budget in a deeper branch and returned before
+  completing the later first parts (collapse, then collapse) with one action.
+* Miura-ori 5×4: every seed of the final collapse refolds 42 cheaper candidates (bridges
+  with no layer order) before its best is proven; the refold cap was 24.
 """
 
 from __future__ import annotations
@@ -17,9 +26,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from fold_env.cp.canonical import canonicalize
 from fold_env.sim.actions import Op, Side
-from fold_env.sim.completion import complete
-from fold_env.sim.ground import ground_program
+from fold_env.sim.completion import SearchLimits, complete
+from fold_env.sim.episode import refine_state
+from fold_env.sim.ground import _reindex, ground_program
 from fold_env.sim.level0 import Level0Sim
 from fold_env.sim.program import run_line_program
 from fold_env.tasks.build import instance_id
@@ -79,6 +90,62 @@ def test_step_on_disconnected_lines_grounds_to_several_actions(name: str, settin
         assert r.next_state.key == s.key
         state = r.next_state
     assert list(state.z) == list(g.cp.edges_assignment)
+
+
+BOX_PLEAT = {"columns": "single", "rows": "box", "rows_dir": "l"}
+
+
+def test_away_free_collapse_is_not_reduced() -> None:
+    cat, _run, g = _grounded("box_pleat_relief", BOX_PLEAT)
+    n = len(cat.program(BOX_PLEAT))
+    assert g.steps == tuple(range(1, n + 1))  # one token per line step
+    assert g.actions[-1].op is Op.COLLAPSE
+    before, after = g.states[-2], g.states[-1]
+    changed = np.flatnonzero(after.alpha != before.alpha)
+    z = np.asarray(g.cp.edges_assignment)
+    label = np.array([{"V": 180.0, "M": -180.0}.get(x, 0.0) for x in z])
+    # every crease of the step goes to its label from flat: no away-move anywhere
+    assert (before.alpha[changed] == 0.0).all() and (after.alpha[changed] == label[changed]).all()
+    # both column lines and all four row lines fold in the one collapse (not one pleat)
+    assert len(changed) > 8
+
+
+def test_miura_collapse_in_two_parts() -> None:
+    setting = {"nx": 4, "ny": 3, "shear": 0.25}
+    cat, _run, g = _grounded("miura_ori", setting)
+    last = len(cat.program(setting))
+    parts = [a for a, k in zip(g.actions, g.steps, strict=True) if k == last]
+    assert [a.op for a in parts] == [Op.COLLAPSE, Op.COLLAPSE]
+    assert list(g.states[-1].z) == list(g.cp.edges_assignment)
+
+
+def test_miura_collapse_within_refold_cap() -> None:
+    """Each seed's search proves its best within the default caps (no ``precondition``)."""
+    setting = {"nx": 5, "ny": 4, "shear": 0.55}
+    run = run_line_program(get_category("miura_ori").program(setting), sim=Level0Sim())
+    assert run.valid
+    # the last step's states on the final canonical CP, as ground_program makes them
+    last = run.final
+    final = last.cp.replace(edges_assignment=last.z.tolist(), edges_foldAngle=last.alpha)
+    canon, m = canonicalize(final)
+    before, after = (_reindex(refine_state(s, final), canon, m) for s in run.states[-2:])
+    changed = np.flatnonzero(after.alpha != before.alpha)
+    # the seed: a changed crease whose face on the non-moving side stays put
+    still = (np.abs(after.faces_matrix - before.faces_matrix).max(axis=(1, 2)) <= 1e-9) & (
+        np.abs(after.faces_translation - before.faces_translation).max(axis=1) <= 1e-9
+    )
+    e, side = next(
+        (int(e), side)
+        for e in changed
+        for side, kept in ((Side.LEFT, 1), (Side.RIGHT, 0))
+        if still[canon.edges_faces[e, kept]]
+    )
+    out = complete(before, e, Op.COLLAPSE, side, limits=SearchLimits())
+    assert out.valid, out.attribution.message
+    assert out.state is not None and out.hinges is not None
+    hinges = np.asarray(out.hinges)
+    assert set(hinges.tolist()) < set(changed.tolist())  # one of the step's two parts
+    assert (out.state.alpha[hinges] == after.alpha[hinges]).all()
 
 
 @pytest.mark.parametrize(

@@ -21,7 +21,7 @@ from shapely import MultiLineString
 
 from fold_env.cp import canonicalize, load
 from fold_env.sim.program import run_line_program
-from fold_env.tasks.build import TaskBuildError, build_instance
+from fold_env.tasks.build import build_instance
 from fold_env.tasks.symmetry import SYMMETRY_NAMES, transform_program
 from fold_env.tasks.types import Category
 
@@ -188,26 +188,16 @@ def test_masu_blank_keeps_its_walls_flat() -> None:
 
 
 # ----------------------------------------------------------------------------- build
-#: Settings that do not ground yet (their categories are pending in the registry).
-PENDING = {
-    "miura_ori": "pending: nx=5,ny=4,shear=0.55 does not ground (step 9, the collapse)",
-    "box_pleat_relief": "pending: columns=double,rows=triple,rows_dir=r does not ground "
-    "(step 11, the collapse)",
-}
-
-
 def _build_cases() -> list:  # type: ignore[type-arg]
-    cases = []
-    for name in MODULES:
-        cat = category(name)
-        for k in (0, len(cat.settings()) - 1):
-            marks = (
-                [pytest.mark.xfail(strict=True, raises=TaskBuildError, reason=PENDING[name])]
-                if name in PENDING and k == len(cat.settings()) - 1
-                else []
-            )
-            cases.append(pytest.param(name, k, marks=marks, id=f"{name}-{k}"))
-    return cases
+    # The first and the last setting of each category (the last is the biggest: for
+    # miura_ori and box_pleat_relief an OOD one, nx=5,ny=4,shear=0.55 and
+    # columns=double,rows=triple,rows_dir=r, which did not ground before the completion's
+    # reduction kept away-free completions whole; tests/sim/test_grounding_cases.py).
+    return [
+        pytest.param(name, k, id=f"{name}-{k}")
+        for name in MODULES
+        for k in (0, len(category(name).settings()) - 1)
+    ]
 
 
 @pytest.mark.parametrize(("name", "k"), _build_cases())
