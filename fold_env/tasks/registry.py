@@ -43,6 +43,8 @@ CATEGORY_MODULES: tuple[str, ...] = (
     "tulip",
     "sailboat",
     "jumping_frog",
+    "miura_ori",
+    "box_pleat_relief",
     # complex
     "crane",
     "twist_tessellation",
@@ -53,11 +55,6 @@ CATEGORY_MODULES: tuple[str, ...] = (
 
 #: Written, not yet in the suite: module name → why (see the module docstring above).
 PENDING_MODULES: dict[str, str] = {
-    "miura_ori": "the OOD setting nx=5,ny=4,shear=0.55 does not ground (step 9, the final "
-    "collapse), so not every instance verifies",
-    "box_pleat_relief": "the setting columns=double,rows=triple,rows_dir=r does not ground "
-    "(step 11, the collapse) since the smallest-sub-completion change, so not every instance "
-    "verifies",
     "dragon": "grounding fails at step 13 (the front petal fold): the petal search finds the "
     "step but cannot prove it the least-cost completion within its node cap (the back flaps' "
     "blintz-layer precreases leave 36 more edges that could lower the cost)",
