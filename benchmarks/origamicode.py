@@ -1,6 +1,6 @@
 """OrigamiCode at full scale: verify every instance, generate the default dataset.
 
-    python benchmarks/origamicode.py verify [--workers 2] [--log L.jsonl [--resume]] [--write]
+    python benchmarks/origamicode.py verify [--workers 2] [--log L.jsonl [--resume | --from-log]] [--write]
     python benchmarks/origamicode.py data [--workers 2] [--transitions 76000] [--write]
 
 ``verify`` builds and replays every instance of the suite (as ``learn2fold tasks verify``
@@ -94,8 +94,13 @@ def run_verify(args: argparse.Namespace) -> int:
 
         ids = sorted(random.Random(args.seed).sample(ids, args.sample), key=ids.index)
     commit = _commit()
-    done = _read_log(args.log) if args.log and args.resume else {}
+    done = _read_log(args.log) if args.log and (args.resume or args.from_log) else {}
     todo = [i for i in ids if i not in done]
+    missing = 0
+    if args.from_log:  # tabulate what the log holds; verify nothing
+        missing = len(todo)
+        ids = [i for i in ids if i in done]
+        todo = []
     t0 = time.perf_counter()
     fresh: dict[str, InstanceReport] = {}
     for k, r in enumerate(verify_suite(todo, workers=args.workers)):
@@ -145,7 +150,7 @@ def run_verify(args: argparse.Namespace) -> int:
         + (
             f"\n\nVerified a seeded sample of {len(reps)} of the {population} instances "
             f"(`--sample {args.sample} --seed {args.seed}`); the columns count the sample."
-            if len(reps) < population
+            if args.sample and len(reps) < population
             else ""
         )
         + f"\n\nTotal: {len(reps)} instances, {len(reps) - len(failed)} valid, {distinct} "
@@ -153,6 +158,12 @@ def run_verify(args: argparse.Namespace) -> int:
         f"{len(reps) - len(failed) - distinct} duplicates removed; {len(prompts)} test prompts "
         f"(target 3,840), {min(1150, len(prompts))} validation prompts.\n"
         + "".join(f"\n- FAIL `{r.id}`: {r.reason}: {r.message}" for r in failed[:30])
+        + (
+            f"\n\n{missing} of the {population} instances have no record in the log yet "
+            "(not verified by this table)."
+            if missing
+            else ""
+        )
         + (
             "\n\nRecords by commit (a resumed run reuses earlier records): "
             + ", ".join(f"`{c}` {n}" for c, n in commits.most_common())
@@ -253,6 +264,9 @@ def main() -> int:
     v.add_argument("--category", help="only this category")
     v.add_argument("--log", help="append one JSON line per verified instance to this file")
     v.add_argument("--resume", action="store_true", help="skip ids already in --log")
+    v.add_argument(
+        "--from-log", action="store_true", help="only tabulate the records in --log (no runs)"
+    )
     v.add_argument("--write", action="store_true")
     v.set_defaults(run=run_verify)
     d = sub.add_parser("data")
