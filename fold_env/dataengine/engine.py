@@ -74,10 +74,24 @@ class DataConfig:
 
 
 # ----------------------------------------------------------------------------- plan
+#: Line-step ops without a seed edge (only skip and swap perturb them), and the ops whose
+#: angle slot a ``wrong_angle`` perturbation changes (see ``perturb.perturbations``).
+_NO_EDGE_OPS = frozenset({"turn_over", "rotate", "stop"})
+_ANGLE_OPS = frozenset({"valley", "mountain", "precrease"})
+
+
 def _expected(iid: str) -> int:
+    """Transitions an instance is expected to give, from its line program alone (no
+    folding): the expert step, the edge kinds (wrong edge, near edge, side, scope, op) for
+    steps with a seed edge, ``wrong_angle`` for line folds, skip and swap before the last
+    step. An estimate: grounding may split a step, and a kind may find nothing to change."""
     cat, setting, _ = parse_instance_id(iid)
-    steps = len(cat.program(setting))
-    return steps * (1 + len(KINDS))  # an upper bound; kinds that do not apply drop out
+    ops = [step.op for step in cat.program(setting)]
+    total = 0
+    for k, op in enumerate(ops):
+        total += 1 + (0 if op in _NO_EDGE_OPS else 5) + (op in _ANGLE_OPS)
+        total += 2 if k + 1 < len(ops) else 0
+    return total
 
 
 def make_plan(config: DataConfig) -> list[list[str]]:
