@@ -10,9 +10,12 @@ neck and head); inside reverse fold the other lower flap, left at full width as 
 flapping bird, up as a broad tail at a low angle; then precrease a line across the tail
 perpendicular to its axis and **open-sink** the tail's tip along it (models.md §2, sink
 (open): the ring of creases across the four-layer point folds, every crease inside it
-flips — the two kite creases and the spine, M since the tail's reverse fold, turn V), giving the blunt, square-ended tail of
-the dove. 21 steps; ops Pc ×10, collapse ×3 (preliminary base, two petal folds), TO,
-V, M, IR ×3, sink ×1 (a collapse step whose creases flip: grounded as the ``sink`` token).
+flips — the two kite creases and the spine, M since the tail's reverse fold, turn V),
+giving the blunt, square-ended tail of the dove. 21 steps; ops Pc ×10, collapse ×3
+(preliminary base, two petal folds), TO ×2, V, M, IR ×3, sink ×1 (a line-mode collapse
+whose creases flip; the grounder records it as a ``collapse`` token, the op it tries
+first, and the ``sink`` token with the same seed reproduces it: see
+docs/design/compound-completion.md).
 Unlike the crane (both lower flaps narrowed, pointed tail), the flapping bird (neither
 flap narrowed, no head) and the long-tailed bird (pointed tail, wings folded down), the
 tail is a broad flap with its point sunk. Flat: a folder would spread the wings in 3-D
@@ -25,7 +28,11 @@ the flapping bird's construction); ``sink`` — the depth of the sink, the dista
 tail's tip to the sink line along the tail's axis. 4 × 2 × 2 = 16 settings; OOD: a neck
 reverse-folded lower than any in training (neck = 0.40, 4 settings, 25 %).
 The sink ring's creases are all M (seen from the front after the tail's reverse fold);
-written as U (left to the stacking) they come out the same; V rings have no layer order.
+written as U (left to the stacking) they come out the same on the reference setting; a V
+ring has no layer order. Provenance: the dove (hato) is one of the bird base's
+traditional models, and blunting a point by an open sink is a standard diagram step, but
+this sequence is composed here from the crane's and the flapping bird's documented steps
+plus that sink, not copied from one published diagram.
 """
 
 from __future__ import annotations
