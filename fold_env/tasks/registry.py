@@ -50,6 +50,7 @@ CATEGORY_MODULES: tuple[str, ...] = (
     "twist_tessellation",
     "box_pleat_insect",
     "long_tail_bird",
+    "dove",
 )
 
 
