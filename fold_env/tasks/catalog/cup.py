@@ -15,8 +15,8 @@ above the apex along that side (√2 − 1 in the reference, the 22.5° construc
 creases meet the edges exactly at the flaps' tips; lower folds the flaps' tips lower; higher than the reference would make the rim line
 cut through the first flap);
 ``rim`` — how far below the flaps' tips the rim flaps are folded (0 in the reference; the
-line x + y = reach − rim in the triangle's frame). 6 × 4 = 24 settings; OOD: the lowest
-reach (0.32, range extrapolation) never appears in training (4 settings, 17 %).
+line x + y = reach − rim in the triangle's frame). 6 × 5 = 30 settings; OOD: the lowest
+reach (0.32, range extrapolation) never appears in training (5 settings, 17 %).
 """
 
 from __future__ import annotations
@@ -76,8 +76,13 @@ CATEGORY = Category(
         ),
         Param(
             "rim",
-            (0.0, 0.03, 0.06, 0.09),
-            words={0.03: "with a low rim", 0.06: "with a deep rim", 0.09: "with a very deep rim"},
+            (0.0, 0.03, 0.06, 0.09, 0.045),
+            words={
+                0.03: "with a low rim",
+                0.045: "with a medium rim",
+                0.06: "with a deep rim",
+                0.09: "with a very deep rim",
+            },
         ),
     ),
     program=program,
