@@ -106,9 +106,9 @@ def test_category_metadata(module: str) -> None:
     cat = category(module)
     assert cat.tier == "simple" and cat.source.strip() and cat.ood_doc
     settings = cat.settings()
-    assert 24 <= len(settings) <= 36, len(settings)
+    assert 24 <= len(settings) <= 48, len(settings)
     share = sum(cat.is_ood(s) for s in settings) / len(settings)
-    assert 0.15 <= share <= 0.25, share
+    assert 0.125 <= share <= 0.25, share  # one OOD value of one parameter: 1/8 to 1/4
     assert REFERENCE_SETTINGS[module][1] in settings
     for p in cat.params:  # every phrase belongs to a value of its parameter
         assert set(p.words) <= set(p.all_values), p.name
