@@ -181,9 +181,14 @@ def run_verify(args: argparse.Namespace) -> int:
             f"| wall s this run | s/instance (sum of per-instance times / instances) |\n"
             f"|---|---|---|---|---|---|---|\n"
             f"| {len(reps)} | {len(reps) - len(failed)} | {distinct} | {len(fresh)} | "
-            f"{args.workers} | {wall:.0f} | {sum(r.seconds for r in reps) / max(1, len(reps)):.2f} |",
+            f"{args.workers} | {wall:.0f} | {sum(r.seconds for r in reps) / max(1, len(reps)):.2f} |"
+            f"\n\nRecords by commit: "
+            + ", ".join(f"`{c}` {n}" for c, n in commits.most_common())
+            + ".",
             command=f"python benchmarks/origamicode.py verify --workers {args.workers}"
             + (f" --sample {args.sample} --seed {args.seed}" if args.sample else "")
+            + (f" --log {Path(args.log).name}" if args.log else "")
+            + (" --from-log" if args.from_log else " --resume" if args.resume else "")
             + " --write",
         )
     return 1 if failed else 0
