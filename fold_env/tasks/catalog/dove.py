@@ -41,13 +41,10 @@ import numpy as np
 
 from ...sim.program import LineStep as S
 from ..types import Category, Param, Setting
-from ._bases import BIRD_BASE, R2, T16
-from .flapping_bird import _edge_point
+from ._bases import R2
+from .long_tail_bird import Q_REF, _exact, _flap, neck_head_tail
 
 Point = tuple[float, float]
-
-Q_REF = float(np.sqrt(2 + np.sqrt(2)) / 4)  # ≈ 0.46194, the crane's neck
-HEAD = 1 - 0.8852990250365  # the crane's head: the spine point (1 - t, t)
 
 TAIL_TIP = np.array([0.0, 1.0])  # paper corner of the tail flap
 # The tail flap's creases from its tip: the two kite creases (to the midline points W and
@@ -57,16 +54,8 @@ _W, _N, _C = np.array([R2 / 2 - 0.5, 0.5]), np.array([0.5, 1.5 - R2 / 2]), np.ar
 _COS = float(np.cos(np.pi / 8))
 
 
-def _exact(p: np.ndarray) -> Point:
-    return (float(np.round(p[0], 15)), float(np.round(p[1], 15)))
-
-
 def _unit(v: np.ndarray) -> np.ndarray:
     return v / np.linalg.norm(v)
-
-
-def _flap(op: str, through: tuple[Point, Point], at: Point, note: str) -> S:
-    return S(op, through, moving=at, scope="flap", flap=at, note=note)
 
 
 def sink_ring(s: float) -> tuple[Point, Point, Point, Point, Point]:
@@ -112,27 +101,10 @@ def sink_tail(s: float) -> list[S]:
 
 
 def program(p: Setting) -> list[S]:
-    tn, h, t = T16, R2 / 4, HEAD
-    neck, depth = float(p["neck"]), float(p["sink"])
-    qt = _edge_point(float(p["tail"]))  # on the tail flap's raw edge (mirror frame)
+    # The long-tailed bird's body (bird base, neck, head, tail), then the tail's tip sunk.
     return [
-        *BIRD_BASE,
-        S("turn_over", note="bird base seen from the front"),
-        # Narrow the neck flap (paper corner (1, 0)) only: 11.25° from its tip, both layers.
-        _flap("valley", ((1, 0), (0.9, 0.1 * tn)), (0.7, 0.1), "narrow the neck"),
-        _flap("mountain", ((1, 0), (1 - 0.1 * tn, 0.1)), (0.9, 0.3), "narrow the neck"),
-        # Neck through the waist (paper (1/2, 0)), then the head, as in the crane.
-        _flap("inside_reverse", ((0.5, 0), (1 - neck, tn * neck)), (0.97, 0.015), "neck"),
-        _flap("inside_reverse", ((1 - t, t), (1 - t, 0.7 * t)), (0.995, 0.002), "head"),
-        # The tail: the unnarrowed flap of corner (0, 1), reversed up from the hinge centre
-        # (√2/4, 1 − √2/4) as the flapping bird's tail; then its tip sunk.
-        _flap(
-            "inside_reverse",
-            ((h, 1 - h), (float(qt[1]), float(1 - qt[0]))),
-            (0.015, 0.97),
-            "tail",
-        ),
-        *sink_tail(depth),
+        *neck_head_tail(float(p["neck"]), float(p["tail"])),
+        *sink_tail(float(p["sink"])),
     ]
 
 

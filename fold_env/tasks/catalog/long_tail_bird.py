@@ -63,10 +63,14 @@ def _wing(s: float, tip: tuple[int, int], op: str) -> S:
     return _flap(op, (_exact(a + s * (t - a)), _exact(b + s * (t - b))), _exact(m), "wing")
 
 
-def program(p: Setting) -> list[S]:
+def neck_head_tail(neck: float, tail: float) -> list[S]:
+    """The bird base seen from the front with the neck narrowed and reverse folded, the
+    head, and the unnarrowed tail reversed up (shared with :mod:`.dove`).
+
+    ``neck`` is where the neck's reverse-fold line crosses the narrowed edge (the crane's
+    :data:`Q_REF`), ``tail`` the tail's angle to the body's axis in degrees."""
     tn, h, t = T16, R2 / 4, HEAD
-    neck, wings = float(p["neck"]), float(p["wings"])
-    qt = _edge_point(float(p["tail"]))  # on the tail flap's raw edge (mirror frame)
+    qt = _edge_point(tail)  # on the tail flap's raw edge (mirror frame)
     return [
         *BIRD_BASE,
         S("turn_over", note="bird base seen from the front"),
@@ -84,6 +88,13 @@ def program(p: Setting) -> list[S]:
             (0.015, 0.97),
             "tail",
         ),
+    ]
+
+
+def program(p: Setting) -> list[S]:
+    wings = float(p["wings"])
+    return [
+        *neck_head_tail(float(p["neck"]), float(p["tail"])),
         _wing(wings, (0, 0), "valley"),
         _wing(wings, (1, 1), "mountain"),
     ]
