@@ -7,7 +7,7 @@ from shapely import MultiLineString, unary_union
 
 from fold_env.cp import CreasePattern, canonicalize
 from fold_env.sim.level0 import Level0Sim
-from fold_env.sim.program import ProgramRun, run_line_program
+from fold_env.sim.program import LineStep, ProgramRun, run_line_program
 from fold_env.sim.state import FoldState
 
 SIM = Level0Sim()
@@ -57,3 +57,26 @@ def same_lines(got, want: list) -> bool:  # type: ignore[no-untyped-def]
         and w.buffer(1e-9).contains(got)
         and got.buffer(1e-9).contains(w)
     )
+
+
+_PREFIX_STATES: dict[tuple[LineStep, ...], FoldState] = {}
+
+
+def fold_prefix_cached(steps: tuple[LineStep, ...]) -> FoldState:
+    """The final state of ``steps``, replaying only the part no earlier call replayed (the
+    settings of a category share long prefixes); fails naming the first invalid step."""
+    k = len(steps)
+    while k > 0 and steps[:k] not in _PREFIX_STATES:
+        k -= 1
+    state = _PREFIX_STATES[steps[:k]] if k else None
+    for i in range(k, len(steps)):
+        run = run_line_program([steps[i]], start=state, sim=SIM)
+        if not run.valid:
+            r = run.results[0]
+            raise AssertionError(
+                f"step {i} ({steps[i].op} {steps[i].note}) {r.reason}: {r.info['attribution']}"
+            )
+        state = run.final
+        _PREFIX_STATES[steps[: i + 1]] = state
+    assert state is not None
+    return state

@@ -14,11 +14,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from catalog_helpers import cp_key, final_cp
 
-from fold_env.cp import CreasePattern, canonicalize, load
+from fold_env.cp import canonicalize, load
 from fold_env.cp.canonical import apply_symmetry
 from fold_env.sim.program import ProgramRun, run_line_program
-from fold_env.sim.state import FoldState
 from fold_env.tasks.build import build_instance, setting_key
 from fold_env.tasks.catalog import crane, long_tail_bird, twist_tessellation
 from fold_env.tasks.symmetry import SYMMETRY_NAMES, transform_program
@@ -35,19 +35,6 @@ def replay(name: str, key: str, symmetry: str = "identity") -> ProgramRun:
     cat = CATEGORIES[name]
     setting = next(s for s in cat.settings() if setting_key(s) == key)
     return run_line_program(transform_program(cat.program(setting), symmetry))
-
-
-def final_cp(state: FoldState) -> CreasePattern:
-    return state.cp.replace(edges_assignment=state.z.tolist(), edges_foldAngle=state.alpha)
-
-
-def cp_key(cp: CreasePattern) -> tuple[bytes, bytes, tuple[str, ...]]:
-    c = canonicalize(cp)[0]
-    return (
-        np.round(c.vertices_coords, 8).tobytes(),
-        np.asarray(c.edges_vertices).tobytes(),
-        tuple(c.edges_assignment.tolist()),
-    )
 
 
 def all_cases() -> list[tuple[str, str]]:

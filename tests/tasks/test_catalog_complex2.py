@@ -15,11 +15,10 @@ from functools import cache
 
 import numpy as np
 import pytest
+from catalog_helpers import cp_key, final_cp
 
-from fold_env.cp import CreasePattern, canonicalize
 from fold_env.cp.canonical import apply_symmetry
 from fold_env.sim.program import ProgramRun, run_line_program
-from fold_env.sim.state import FoldState
 from fold_env.tasks.build import TaskBuildError, build_instance, setting_key
 from fold_env.tasks.catalog import box_pleat_insect, traditional_frog
 from fold_env.tasks.catalog._bases import FROG_BASE
@@ -87,19 +86,6 @@ def replay(name: str, key: str, symmetry: str = "identity") -> ProgramRun:
             states=[*base.states, *tail.states[1:]], results=[*base.results, *tail.results]
         )
     return run_line_program(prog)
-
-
-def final_cp(state: FoldState) -> CreasePattern:
-    return state.cp.replace(edges_assignment=state.z.tolist(), edges_foldAngle=state.alpha)
-
-
-def cp_key(cp: CreasePattern) -> tuple[bytes, bytes, tuple[str, ...]]:
-    c = canonicalize(cp)[0]
-    return (
-        np.round(c.vertices_coords, 8).tobytes(),
-        np.asarray(c.edges_vertices).tobytes(),
-        tuple(c.edges_assignment.tolist()),
-    )
 
 
 def all_cases() -> list[tuple[str, str]]:

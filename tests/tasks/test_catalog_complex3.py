@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from catalog_helpers import SIM, cp_key, creases, final_cp, same_lines
+from catalog_helpers import SIM, cp_key, creases, final_cp, fold_prefix_cached, same_lines
 from shapely.geometry import LineString, box
 
 from fold_env.cp import load
@@ -34,27 +34,7 @@ REFERENCE = Path(__file__).parent.parent / "reference_models"
 CAT = dragon.CATEGORY
 SETTINGS = {setting_key(s): s for s in CAT.settings()}
 
-_STATES: dict[tuple[LineStep, ...], FoldState] = {}
-
-
-def fold(steps: tuple[LineStep, ...]) -> FoldState:
-    """The final state of ``steps``, replaying only the part no earlier call replayed;
-    fails naming the first invalid step."""
-    k = len(steps)
-    while k > 0 and steps[:k] not in _STATES:
-        k -= 1
-    state = _STATES[steps[:k]] if k else None
-    for i in range(k, len(steps)):
-        run = run_line_program([steps[i]], start=state, sim=SIM)
-        if not run.valid:
-            r = run.results[0]
-            raise AssertionError(
-                f"step {i} ({steps[i].op} {steps[i].note}) {r.reason}: {r.info['attribution']}"
-            )
-        state = run.final
-        _STATES[steps[: i + 1]] = state
-    assert state is not None
-    return state
+fold = fold_prefix_cached
 
 
 def folded(key: str, symmetry: str = "identity") -> FoldState:

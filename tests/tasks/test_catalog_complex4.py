@@ -13,14 +13,14 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from catalog_helpers import SIM, cp_key, final_cp
+from catalog_helpers import SIM, cp_key, final_cp, fold_prefix_cached
 
 from fold_env.cp.canonical import apply_symmetry
 from fold_env.cp.checks import local_checks
 from fold_env.sim.actions import FoldAction
 from fold_env.sim.completion import changes_between
 from fold_env.sim.layers import solve_layers
-from fold_env.sim.program import LineStep, run_line_program
+from fold_env.sim.program import run_line_program
 from fold_env.sim.state import FoldState
 from fold_env.sim.verify import verify_state
 from fold_env.tasks.build import build_instance, setting_key
@@ -31,27 +31,7 @@ CAT = dove.CATEGORY
 SETTINGS = {setting_key(s): s for s in CAT.settings()}
 REF_KEY = setting_key(CAT.settings()[0])
 
-_STATES: dict[tuple[LineStep, ...], FoldState] = {}
-
-
-def fold(steps: tuple[LineStep, ...]) -> FoldState:
-    """The final state of ``steps``, replaying only the part no earlier call replayed;
-    fails naming the first invalid step."""
-    k = len(steps)
-    while k > 0 and steps[:k] not in _STATES:
-        k -= 1
-    state = _STATES[steps[:k]] if k else None
-    for i in range(k, len(steps)):
-        run = run_line_program([steps[i]], start=state, sim=SIM)
-        if not run.valid:
-            r = run.results[0]
-            raise AssertionError(
-                f"step {i} ({steps[i].op} {steps[i].note}) {r.reason}: {r.info['attribution']}"
-            )
-        state = run.final
-        _STATES[steps[: i + 1]] = state
-    assert state is not None
-    return state
+fold = fold_prefix_cached
 
 
 def folded(key: str, symmetry: str = "identity") -> FoldState:
