@@ -80,3 +80,16 @@ def fold_prefix_cached(steps: tuple[LineStep, ...]) -> FoldState:
         _PREFIX_STATES[steps[: i + 1]] = state
     assert state is not None
     return state
+
+
+def assert_instance_replays(inst) -> None:  # type: ignore[no-untyped-def]
+    """A built instance: its line program folds its CP G*, and its token program replays
+    validly from the unfolded start to the target's crease labels."""
+    run = run_line_program(inst.line_program, sim=SIM)
+    assert cp_key(inst.cp) == cp_key(final_cp(run.final))
+    state = inst.start
+    for action in inst.actions:
+        res = SIM.step(inst.cp, state, action)
+        assert res.valid, (action, res.reason)
+        state = res.next_state
+    assert np.array_equal(state.z, inst.target.z)

@@ -12,11 +12,10 @@ from importlib import import_module
 
 import numpy as np
 import pytest
-from catalog_helpers import SIM, cp_key, final_cp, run_valid
+from catalog_helpers import SIM, assert_instance_replays, cp_key, final_cp, run_valid
 from shapely import Polygon, unary_union
 from shapely.affinity import scale, translate
 
-from fold_env.sim.program import run_line_program
 from fold_env.sim.state import FoldState
 from fold_env.tasks.build import build_instance
 from fold_env.tasks.symmetry import SYMMETRY_NAMES, transform_program
@@ -136,12 +135,4 @@ def test_reference_instance_builds(name: str) -> None:
     setting = cat.settings()[0]
     inst = build_instance(cat, setting, "rot90", sim=SIM)
     assert inst.n_steps == len(inst.line_program) and inst.ood == cat.is_ood(setting)
-    run = run_line_program(inst.line_program, sim=SIM)
-    assert cp_key(inst.cp) == cp_key(final_cp(run.final))
-    # The token program replays to the same target from the unfolded start.
-    state = inst.start
-    for action in inst.actions:
-        res = SIM.step(inst.cp, state, action)
-        assert res.valid, (action, res.reason)
-        state = res.next_state
-    assert np.array_equal(state.z, inst.target.z)
+    assert_instance_replays(inst)

@@ -12,15 +12,13 @@ from __future__ import annotations
 
 from collections import Counter
 
-import numpy as np
 import pytest
-from catalog_helpers import SIM, cp_key, final_cp, run_valid
+from catalog_helpers import SIM, assert_instance_replays, cp_key, final_cp, run_valid
 from shapely import Polygon, box
 from test_catalog_intermediate3 import same_outline, silhouette
 
 from fold_env.cp.checks import local_checks
 from fold_env.sim.layers import solve_layers
-from fold_env.sim.program import run_line_program
 from fold_env.sim.verify import verify_state
 from fold_env.tasks.build import build_instance
 from fold_env.tasks.catalog.jumping_frog import CATEGORY as FROG
@@ -131,12 +129,4 @@ def test_first_and_last_settings_build(which: int, symmetry: str) -> None:
     setting = FROG.settings()[which]
     inst = build_instance(FROG, setting, symmetry, sim=SIM)
     assert inst.n_steps == len(inst.line_program) and inst.ood == FROG.is_ood(setting)
-    run = run_line_program(inst.line_program, sim=SIM)
-    assert cp_key(inst.cp) == cp_key(final_cp(run.final))
-    # The token program replays to the same target from the unfolded start.
-    state = inst.start
-    for action in inst.actions:
-        res = SIM.step(inst.cp, state, action)
-        assert res.valid, (action, res.reason)
-        state = res.next_state
-    assert np.array_equal(state.z, inst.target.z)
+    assert_instance_replays(inst)

@@ -42,7 +42,7 @@ import numpy as np
 from ...sim.program import LineStep as S
 from ..types import Category, Param, Setting
 from ._bases import R2
-from .long_tail_bird import Q_REF, _exact, _flap, neck_head_tail
+from .long_tail_bird import NECK, TAIL, _exact, _flap, neck_head_tail
 
 Point = tuple[float, float]
 
@@ -116,22 +116,8 @@ CATEGORY = Category(
     source=__doc__ or "",
     final="flat",
     params=(
-        Param(
-            "neck",
-            (Q_REF, 0.43, 0.50),
-            ood=(0.40,),
-            words={
-                0.43: "with a slightly low neck",
-                0.50: "with a tall neck",
-                0.40: "with a low neck",
-            },
-        ),
-        Param(
-            "tail",
-            (30.0, 40.0),
-            words={30.0: "with a low tail", 40.0: "with a raised tail"},
-            doc="angle between the tail and the body's axis (degrees)",
-        ),
+        NECK,
+        TAIL,
         Param(
             "sink",
             (0.10, 0.15),

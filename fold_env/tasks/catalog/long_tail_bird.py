@@ -100,6 +100,24 @@ def program(p: Setting) -> list[S]:
     ]
 
 
+#: The body's parameters (:func:`neck_head_tail`), shared with :mod:`.dove`.
+NECK = Param(
+    "neck",
+    (Q_REF, 0.43, 0.50),
+    ood=(0.40,),
+    words={
+        0.43: "with a slightly low neck",
+        0.50: "with a tall neck",
+        0.40: "with a low neck",
+    },
+)
+TAIL = Param(
+    "tail",
+    (30.0, 40.0),
+    words={30.0: "with a low tail", 40.0: "with a raised tail"},
+    doc="angle between the tail and the body's axis (degrees)",
+)
+
 CATEGORY = Category(
     name="long_tail_bird",
     tier="complex",
@@ -108,22 +126,8 @@ CATEGORY = Category(
     source=__doc__ or "",
     final="flat",
     params=(
-        Param(
-            "neck",
-            (Q_REF, 0.43, 0.50),
-            ood=(0.40,),
-            words={
-                0.43: "with a slightly low neck",
-                0.50: "with a tall neck",
-                0.40: "with a low neck",
-            },
-        ),
-        Param(
-            "tail",
-            (30.0, 40.0),
-            words={30.0: "with a low tail", 40.0: "with a raised tail"},
-            doc="angle between the tail and the body's axis (degrees)",
-        ),
+        NECK,
+        TAIL,
         Param(
             "wings",
             (0.15, 0.25),
