@@ -99,7 +99,7 @@ COMPOUND_OPS: tuple[Op, ...] = (Op.COLLAPSE, Op.SQUASH, Op.PETAL, Op.RABBIT_EAR,
 
 #: Ops that fold only creased edges (ρ > 0), as diagrams precrease before a collapse,
 #: a petal fold or a sink; squash and rabbit_ear may also fold new creases.
-_PRECREASED_ONLY = frozenset({Op.COLLAPSE, Op.PETAL, Op.SINK})
+PRECREASED_ONLY_OPS = frozenset({Op.COLLAPSE, Op.PETAL, Op.SINK})
 
 _TOL = float(np.radians(DEFAULT_KAWASAKI_TOL_DEG))
 
@@ -436,7 +436,7 @@ class _Search:
                 dom: tuple[float, ...] = (a,)
             elif rho[e] > 0:
                 dom = (-180.0, 0.0, 180.0)
-            elif self.op in _PRECREASED_ONLY or zv is None or zv == 0.0:
+            elif self.op in PRECREASED_ONLY_OPS or zv is None or zv == 0.0:
                 dom = (a,)
             else:
                 dom = (a, zv) if a != zv else (a,)
@@ -719,7 +719,7 @@ def complete(
         return _fail(Reason.BAD_TOKEN, f"{op} is not a compound op")
     if cp.edges_is_boundary[seed] or cp.edges_assignment[seed] == "B":
         return _fail(Reason.EDGE_NOT_CREASE, "the seed edge is the paper's outline", edges=(seed,))
-    if op in _PRECREASED_ONLY and state.rho[seed] <= 0:
+    if op in PRECREASED_ONLY_OPS and state.rho[seed] <= 0:
         return _fail(
             Reason.PRECONDITION,
             f"{op} folds only precreased creases: the seed is not creased",

@@ -48,6 +48,7 @@ import numpy as np
 
 from ...cp.pattern import CreasePattern
 from ...sim.actions import ANGLE_BINS, OPS, ROTATE_BINS, FoldAction, Op, Scope, Side, uses_slots
+from ...sim.completion import PRECREASED_ONLY_OPS
 from ...sim.level0 import Level0Sim
 from ...sim.linefold import (
     LineFoldOutcome,
@@ -377,9 +378,7 @@ class CandidateMasker:
                 sel &= vec[:, 3] == 0
             return np.flatnonzero(sel)
 
-        from ...sim import completion  # its precreased-only ops, when it names them
-
-        precreased = tuple(getattr(completion, "_PRECREASED_ONLY", ()))
+        precreased = tuple(PRECREASED_ONLY_OPS)  # the simulator's own precondition set
         got = {
             "ok": ok,
             "edge": edge,
