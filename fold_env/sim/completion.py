@@ -494,7 +494,7 @@ class _Search:
         Memoized by the decided values of ``v``'s edges (costs count undecided edges only,
         so they depend on nothing else)."""
         inc = self.vedges[v]
-        pattern = tuple(assign.get(e) for e in inc)
+        pattern = tuple(map(assign.get, inc))
         key = (v, pattern)
         hit = self._opts.get(key, _MISS)
         if hit is not _MISS:
@@ -578,30 +578,41 @@ class _Search:
             self._dfs(assign, 0, self.cost[seed][x], 1, rest)
 
     def _dfs(self, assign: dict[int, float], i: int, dc: int, dn: int, rest: int) -> None:
+        # The hot loop of every compound op (the data engine's perturbations and the env's
+        # probes spend most of their time here): attributes read once into locals, node
+        # counting and visiting order exactly as written in the module docstring.
         if self.capped:
             return
-        if self.best is not None and (dc + rest, dn) >= self.best:
+        best = self.best
+        if best is not None and (dc + rest, dn) >= best:
             return
-        if i == len(self.frontier):
+        frontier = self.frontier
+        if i == len(frontier):
             self._leaf(assign, dc, dn)
             return
-        v = self.frontier[i]
+        v = frontier[i]
         opts = self._options(v, assign)
-        if opts is None:
-            self.capped = True
-            self.stuck.add(v)
-            return
         if not opts:
+            if opts is None:
+                self.capped = True
             self.stuck.add(v)
             return
         inc = self.vedges[v]
         ends, interior, alpha, neg = self.ends, self.interior, self.alpha, self.neg
-        frontier, in_frontier = self.frontier, self._in_frontier
+        in_frontier = self._in_frontier
         new = [k for k, e in enumerate(inc) if e not in assign]
+        new_edges = [inc[k] for k in new]
         on_line, centres = self.on_line, self.centres
+        max_nodes = self.limits.nodes
+        drest = 0
+        for e in new_edges:
+            drest += neg[e]
+        rest_after = rest - drest
+        dfs = self._dfs
+        i1 = i + 1
         for odc, odn, values in opts:
             self.nodes += 1
-            if self.nodes > self.limits.nodes:
+            if self.nodes > max_nodes:
                 self.capped = True
                 self.stuck.add(v)
                 return
@@ -615,22 +626,21 @@ class _Search:
                     continue  # the new folds have no common vertex: not the op's shape
                 self.centres = mask
             pushed = 0
-            drest = 0
             for k in new:
-                e, x = inc[k], values[k]
+                e = inc[k]
+                x = values[k]
                 assign[e] = x
-                drest += neg[e]
                 if x != alpha[e]:
                     for w in ends[e]:
                         if w != v and interior[w] and w not in in_frontier:
                             frontier.append(w)
                             in_frontier.add(w)
                             pushed += 1
-            self._dfs(assign, i + 1, dc + odc, dn + odn, rest - drest)
+            dfs(assign, i1, dc + odc, dn + odn, rest_after)
             for _ in range(pushed):
                 in_frontier.discard(frontier.pop())
-            for k in new:
-                del assign[inc[k]]
+            for e in new_edges:
+                del assign[e]
             self.centres = centres
             if self.capped:
                 return
