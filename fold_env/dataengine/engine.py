@@ -94,6 +94,23 @@ def _expected(iid: str) -> int:
     return total
 
 
+#: Rough cost of labelling one transition of a step, by the step's op (compound ops and
+#: reverse folds run a completion search or a full layer solve; line folds are cheap).
+#: Only the order shards are handed to the workers depends on it (longest first, so the
+#: last shards to finish are short ones), never a shard's content.
+_OP_COST = {"collapse": 20, "squash": 20, "petal": 20, "rabbit_ear": 20, "sink": 20}
+_OP_COST.update({"inside_reverse": 5, "outside_reverse": 5})
+
+
+def _shard_cost(ids: list[str]) -> int:
+    """Estimated cost of a shard (see ``_OP_COST``), from the line programs alone."""
+    total = 0
+    for iid in ids:
+        cat, setting, _ = parse_instance_id(iid)
+        total += sum(_OP_COST.get(step.op, 1) for step in cat.program(setting))
+    return total
+
+
 def make_plan(config: DataConfig) -> list[list[str]]:
     """The instance ids of every shard (see the module docstring).
 
@@ -380,7 +397,8 @@ def generate(
             finish(i, *make_shard(plan[i], config.seed))
     else:
         with ProcessPoolExecutor(max_workers=workers) as pool:
-            futs = {pool.submit(_shard_task, (plan[i], config.seed)): i for i in todo}
+            order = sorted(todo, key=lambda i: -_shard_cost(plan[i]))  # longest first
+            futs = {pool.submit(_shard_task, (plan[i], config.seed)): i for i in order}
             for fut in as_completed(futs):
                 finish(futs[fut], *fut.result())
     total_stats: dict[str, int] = {}
@@ -413,7 +431,8 @@ def _run_ray(
     if not ray.is_initialized():
         ray.init(ignore_reinit_error=True, include_dashboard=False, log_to_driver=False)
     remote = ray.remote(make_shard)
-    pending = {remote.remote(plan[i], seed): i for i in todo}
+    order = sorted(todo, key=lambda i: -_shard_cost(plan[i]))  # longest first
+    pending = {remote.remote(plan[i], seed): i for i in order}
     while pending:
         done, _ = ray.wait(list(pending), num_returns=1)
         ref = done[0]
