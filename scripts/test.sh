@@ -1,11 +1,11 @@
 #!/usr/bin/env bash
-# The test command: installs what the tests need (dev + render + train extras: the env
-# tests run SB3's checker and MaskablePPO), then lint, format
-# check and pytest.
+# The test command: installs what the tests need (dev + render + train + ray extras: the
+# env tests run SB3's checker and MaskablePPO, a data-engine test runs the Ray backend),
+# then lint, format check and pytest.
 #   bash scripts/test.sh [PYTEST ARGS]
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
-bash scripts/setup.sh dev,render,train
+bash scripts/setup.sh dev,render,train,ray
 VENV="${L2F_VENV:-.venv}"
 "$VENV/bin/ruff" check .
 "$VENV/bin/ruff" format --check .
