@@ -6,6 +6,10 @@ Rows (median over ``--repeat`` runs, one process, on whatever cores the machine 
   again: every step a valid fold; observations without masks (``mask_in_obs=False``);
 * ``single, random unmasked`` — uniform random ``MultiDiscrete`` actions (mostly invalid
   no-ops), no masks;
+* ``single, random masked`` — each slot of the ``MultiDiscrete`` action drawn uniformly
+  among the values the default factorized mask allows (``action_masks()``, computed every
+  step and counted in the time): what a MaskablePPO policy with equal logits samples. A
+  factorized mask cannot be exact, so some of these are still jointly invalid no-ops;
 * ``single, random valid`` — **random valid actions, defined**: each step's action is
   drawn uniformly from the *exact* valid set of the current state (the distinct canonical
   actions ``Level0Sim.step`` accepts), by rejection: a candidate of the cheap mask
@@ -107,6 +111,36 @@ def random_unmasked(instance: str):
     def run(steps: int) -> int:
         for _ in range(steps):
             _, _, term, trunc, _ = env.step(env.action_space.sample())
+            if term or trunc:
+                env.reset()
+        return steps
+
+    return run
+
+
+def _sample_factorized(mask: np.ndarray, nvec: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """One MultiDiscrete vector drawn slot by slot, uniformly among the slot's allowed
+    values (what MaskablePPO's masked distribution does with equal logits)."""
+    out = np.empty(len(nvec), dtype=np.int64)
+    start = 0
+    for i, n in enumerate(nvec.tolist()):
+        allowed = np.flatnonzero(mask[start : start + n])
+        out[i] = allowed[rng.integers(len(allowed))] if len(allowed) else 0
+        start += n
+    return out
+
+
+def random_masked(instance: str):
+    env = make(instance, mask_in_obs=False)
+    env.reset(seed=0)
+    base = env.unwrapped
+    nvec = np.asarray(env.action_space.nvec)
+    rng = np.random.default_rng(0)
+
+    def run(steps: int) -> int:
+        for _ in range(steps):
+            action = _sample_factorized(base.action_masks(), nvec, rng)
+            _, _, term, trunc, _ = env.step(action)
             if term or trunc:
                 env.reset()
         return steps
@@ -224,6 +258,10 @@ def main() -> None:
         (
             f"sync x {n}, random unmasked",
             lambda: rate(vector(inst, n, False), args.steps, args.repeat),
+        ),
+        (
+            "single, random masked (factorized cheap mask)",
+            lambda: rate(random_masked(inst), args.steps, args.repeat),
         ),
         ("single, random valid", lambda: rate(random_valid(inst), m, args.repeat)),
         (f"sync x {n}, random valid", lambda: rate(vector(inst, n, True), m, args.repeat)),
