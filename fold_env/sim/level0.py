@@ -28,7 +28,7 @@ mode, :meth:`Level0Sim.collapse_line` changes listed precreased creases at once
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -36,10 +36,19 @@ import numpy as np
 from ..cp.pattern import CreasePattern
 from .actions import ActionParseError, FoldAction, Op, Scope, Side
 from .completion import COMPOUND_OPS, complete
-from .linefold import LineFoldOutcome, flap_region, fold_along_line, line_through, side_of_faces
+from .linefold import (
+    ON_LINE_RTOL,
+    LineFoldOutcome,
+    _cp_geometry,
+    flap_region,
+    fold_along_line,
+    line_through,
+    side_of_faces,
+)
+from .partial import check_open_fold, open_fold_state
 from .reasons import Attribution, Reason
 from .reverse import reverse_fold
-from .state import FoldState, _mark_layers_checked, view_matrix
+from .state import FoldState, _mark_layers_checked, fold_axis, view_matrix
 
 __all__ = ["Level0Sim", "StepResult"]
 
@@ -91,6 +100,8 @@ class Level0Sim:
             k = round(act.angle / 45.0)
             psi = (state.psi + (-k if state.flipped else k)) % 8
             return self._valid(state, state.evolve(psi=psi, t=state.t + 1), None, t0)
+        if not state.is_flat:
+            return self._from_open(cp, state, act, t0)
         if op in (Op.VALLEY, Op.MOUNTAIN, Op.PRECREASE, Op.UNFOLD, *_REVERSE):
             return self._line_op(cp, state, act, t0)
         if op in COMPOUND_OPS:
@@ -126,22 +137,38 @@ class Level0Sim:
     def _line_op(
         self, cp: CreasePattern, state: FoldState, act: FoldAction, t0: float
     ) -> StepResult:
-        e = int(act.edge)  # type: ignore[arg-type]
-        if cp.edges_is_boundary[e] or cp.edges_assignment[e] == "B":
-            return self._invalid(
-                state,
-                Reason.EDGE_NOT_CREASE,
-                Attribution(edges=(e,), message="the seed edge is the paper's outline"),
-                t0,
-            )
-        if act.angle is not None and act.angle != 180.0:
+        partial = act.angle is not None and act.angle != 180.0
+        if partial and act.op not in (Op.VALLEY, Op.MOUNTAIN):
             return self._invalid(
                 state,
                 Reason.UNSUPPORTED,
                 Attribution(
-                    edges=(e,), message="partial fold angles (3-D states) are not implemented yet"
+                    edges=(int(act.edge),),  # type: ignore[arg-type]
+                    message=f"{act.op} takes angle 180 only (partial angles: valley, mountain)",
                 ),
                 t0,
+            )
+        fold = self._line_fold(cp, state, act)
+        if isinstance(fold, tuple) and isinstance(fold[0], Reason):
+            return self._invalid(state, fold[0], fold[1], t0)
+        out, n, d, moving_side, towards = fold  # type: ignore[misc]
+        if partial:
+            return self._open_fold(state, out, n, d, moving_side, towards, act, t0)
+        if act.op in _REVERSE:
+            return self._valid(state, out.state, out, t0)
+        return self._valid(state, _next_state(state, state, out, act.op is Op.PRECREASE), out, t0)
+
+    def _line_fold(
+        self, cp: CreasePattern, state: FoldState, act: FoldAction
+    ) -> tuple[Reason, Attribution] | tuple[LineFoldOutcome, np.ndarray, float, int, int]:
+        """The 180° line fold of a token action on a flat state (the one code path of
+        valley, mountain, precrease, unfold and the reverse folds, whatever the angle
+        slot says): ``(outcome, n, d, moving_side, towards)``, or ``(reason,
+        attribution)``. A reverse fold's outcome state already counts the step."""
+        e = int(act.edge)  # type: ignore[arg-type]
+        if cp.edges_is_boundary[e] or cp.edges_assignment[e] == "B":
+            return Reason.EDGE_NOT_CREASE, Attribution(
+                edges=(e,), message="the seed edge is the paper's outline"
             )
         u, v = cp.edges_vertices[e]
         vf = state.vertices_folded
@@ -165,19 +192,16 @@ class Level0Sim:
                 verify=self.verify,
             )
             if not rev.valid:
-                return self._invalid(state, rev.reason, rev.attribution, t0)
+                return rev.reason, rev.attribution
             assert rev.state is not None
             nxt = rev.state.evolve(t=state.t + 1)
             if self.verify:  # its pairs are the geometry's and check_orders passed
                 _mark_layers_checked(nxt)
-            return self._valid(state, nxt, rev, t0)
+            return replace(rev, state=nxt), n, d, moving_side, 0
         if act.op is Op.UNFOLD:
             if abs(state.alpha[e]) < 180.0 - 1e-9:
-                return self._invalid(
-                    state,
-                    Reason.PRECONDITION,
-                    Attribution(edges=(e,), message="the seed edge is not folded"),
-                    t0,
+                return Reason.PRECONDITION, Attribution(
+                    edges=(e,), message="the seed edge is not folded"
                 )
             # Both faces of a folded edge lie on one side: unfolding moves the seed's flap
             # back the way it came.
@@ -187,11 +211,8 @@ class Level0Sim:
         else:
             towards = viewer if act.op in (Op.VALLEY, Op.PRECREASE) else -viewer
             if act.op is Op.PRECREASE and state.alpha[e] != 0.0:
-                return self._invalid(
-                    state,
-                    Reason.PRECONDITION,
-                    Attribution(edges=(e,), message="precrease needs a flat seed edge"),
-                    t0,
+                return Reason.PRECONDITION, Attribution(
+                    edges=(e,), message="precrease needs a flat seed edge"
                 )
         out = fold_along_line(
             state,
@@ -206,20 +227,97 @@ class Level0Sim:
             sides=sides,
         )
         if not out.valid:
-            return self._invalid(state, out.reason, out.attribution, t0)
+            return out.reason, out.attribution
         assert out.state is not None and out.hinges is not None
         if act.op is Op.UNFOLD and (np.abs(out.state.alpha[out.hinges]) > 0).any():
             folds = out.hinges[np.abs(out.state.alpha[out.hinges]) > 0]
+            return Reason.PRECONDITION, Attribution(
+                edges=tuple(int(x) for x in folds),
+                message="unfolding this side would fold other creases",
+            )
+        return out, n, d, moving_side, towards
+
+    # ------------------------------------------------------------------ 3-D states
+    def _open_fold(
+        self,
+        state: FoldState,
+        out: LineFoldOutcome,
+        n: np.ndarray,
+        d: float,
+        moving_side: int,
+        towards: int,
+        act: FoldAction,
+        t0: float,
+    ) -> StepResult:
+        """A partial valley / mountain of the flat ``state`` whose 180° fold ``out`` is
+        valid: the exact 3-D check at the angle and at every bin below it, then the open
+        fold (``fold_env/sim/partial.py``)."""
+        assert out.state is not None and out.moving is not None and out.hinges is not None
+        angle = float(act.angle)  # type: ignore[arg-type]
+        if not _cp_geometry(state.cp).convex:
             return self._invalid(
                 state,
-                Reason.PRECONDITION,
+                Reason.UNSUPPORTED,
+                Attribution(message="partial angles need convex faces; this CP has others"),
+                t0,
+            )
+        of_axis = fold_axis(n, moving_side, towards)
+        hit = check_open_fold(state, out.moving, d * n, of_axis, towards, angle)
+        if hit is not None:
+            return self._invalid(
+                state,
+                Reason.SELF_INTERSECTION,
                 Attribution(
-                    edges=tuple(int(x) for x in folds),
-                    message="unfolding this side would fold other creases",
+                    faces=(hit.moving_face, hit.stationary_face),
+                    message=hit.message,
+                    extra={"kind": hit.kind, "angle": hit.angle},
                 ),
                 t0,
             )
-        return self._valid(state, _next_state(state, state, out, act.op is Op.PRECREASE), out, t0)
+        nxt = open_fold_state(
+            state, out.state, out.moving, out.hinges, n, d, moving_side, towards, angle
+        )
+        return self._valid(state, nxt.evolve(t=state.t + 1), out, t0)
+
+    def _from_open(
+        self, cp: CreasePattern, state: FoldState, act: FoldAction, t0: float
+    ) -> StepResult:
+        """A step from a 3-D state: the open fold at another angle (180 completes it),
+        ``unfold`` of one of its hinges; stop, turn_over, rotate are handled by
+        :meth:`step` itself; everything else is ``not_flat``."""
+        of = state.open_fold
+        assert of is not None
+        base = state.base_state()
+        if act.op is Op.UNFOLD and act.edge is not None and int(act.edge) in of.hinges:
+            nxt = base.evolve(t=state.t + 1)
+            if of.base_checked:
+                _mark_layers_checked(nxt)
+            return self._valid(state, nxt, None, t0)
+        if act.op in (Op.VALLEY, Op.MOUNTAIN):
+            fold = self._line_fold(cp, base, replace(act, angle=180.0))
+            if not (isinstance(fold, tuple) and isinstance(fold[0], Reason)):
+                out, n, d, moving_side, towards = fold  # type: ignore[misc]
+                assert out.moving is not None and out.state is not None
+                same_line = (
+                    abs(float(n @ of.normal)) > 1.0 - 1e-12
+                    and abs(float(n @ of.normal) * d - of.offset) <= ON_LINE_RTOL * cp.scale
+                )
+                if same_line and towards == of.towards and np.array_equal(out.moving, of.moving):
+                    if act.angle == 180.0:
+                        return self._valid(state, out.state.evolve(t=state.t + 1), out, t0)
+                    return self._open_fold(base, out, n, d, moving_side, towards, act, t0)
+        return self._invalid(
+            state,
+            Reason.NOT_FLAT,
+            Attribution(
+                edges=tuple(int(e) for e in of.hinges),
+                faces=tuple(int(f) for f in np.flatnonzero(of.moving)),
+                message=f"{act.op} from a 3-D state: only the open fold itself (another "
+                "angle, 180 completes it), unfold of its hinges, stop, turn_over and rotate "
+                "are allowed",
+            ),
+            t0,
+        )
 
     # ------------------------------------------------------------------ results
     def _valid(

@@ -26,6 +26,7 @@ class Reason(str, Enum):
     PRECONDITION = "precondition"  # the op's own requirement is not met (see the message)
     NOTHING_MOVES = "nothing_moves"  # the chosen side holds no paper
     UNSUPPORTED = "unsupported"  # the op is not available in this simulator version
+    NOT_FLAT = "not_flat"  # the op needs a flat state; the state has an open (partial) fold
 
     def __str__(self) -> str:
         return self.value

@@ -15,6 +15,14 @@ of line-mode folds are given in the view frame, and "valley" folds towards the v
 
 A state is an immutable value: copy-free sharing, ``==`` / ``hash`` on a canonical key
 (rounded numbers), FOLD export as a folded frame with ``faceOrders`` and import back.
+
+**3-D states** (partial fold angles, ``docs/design/partial-angles.md``). A state may carry
+one :class:`OpenFold`: a flat *base* (the fields above: isometries, layer order) plus a
+set of moving faces rotated about a line of the model plane by an angle strictly between
+0 and 180°. Then ``faces_matrix``, ``faces_translation``, ``pairs``, ``above``,
+``vertices_folded`` and ``vertices_view`` are the *base's* (the stationary stack's layer
+order stays meaningful); α holds the open creases' partial angles; the pose is
+:meth:`FoldState.faces_transform3d` and :attr:`FoldState.vertices_folded3d`.
 """
 
 from __future__ import annotations
@@ -29,7 +37,15 @@ import numpy as np
 
 from ..cp.pattern import CreasePattern
 
-__all__ = ["FoldState", "view_matrix"]
+__all__ = [
+    "FoldState",
+    "NotFlatFrameError",
+    "OpenFold",
+    "fold_axis",
+    "rotation3d",
+    "view_matrix",
+    "view_matrix3d",
+]
 
 #: Decimals kept by the canonical key (positions are in units of the CP's scale).
 KEY_DECIMALS = 9
@@ -44,6 +60,164 @@ def view_matrix(psi: int, flipped: bool) -> np.ndarray:
     if flipped:
         rot = np.array([[-1.0, 0.0], [0.0, 1.0]]) @ rot
     return rot
+
+
+def view_matrix3d(psi: int, flipped: bool) -> np.ndarray:
+    """3x3 view transform of the model frame: :func:`view_matrix` on (x, y), and the
+    model's z turned to −z when the model is turned over (a proper rotation)."""
+    rot = np.eye(3)
+    rot[:2, :2] = view_matrix(psi, 0)
+    if flipped:
+        rot = np.diag([-1.0, 1.0, -1.0]) @ rot
+    return rot
+
+
+def rotation3d(axis: np.ndarray, angle_deg: float) -> np.ndarray:
+    """3x3 rotation by ``angle_deg`` (right-hand rule) about the unit vector ``axis``
+    (Rodrigues). Entries within 1e-15 of 0 are set to 0 (cos 90° is 6e-17 in floats)."""
+    x, y, z = (float(c) for c in axis)
+    k = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+    a = np.deg2rad(angle_deg)
+    r = np.eye(3) + np.sin(a) * k + (1.0 - np.cos(a)) * (k @ k)
+    r[np.abs(r) < 1e-15] = 0.0
+    return r
+
+
+def fold_axis(normal: np.ndarray, moving_side: int, towards: int) -> np.ndarray:
+    """Unit 3-D axis along the fold line n·x = d such that a right-handed rotation by
+    0 < θ < 180 about it lifts the faces on ``moving_side`` towards ``towards`` (model ±z).
+
+    With a = (−n_y, n_x, 0), a × n = −e_z, so R(a, θ)(m n) = m n cos θ − m e_z sin θ; the
+    axis is −m·towards·a."""
+    s = -int(moving_side) * int(towards)
+    return np.array([-float(normal[1]) * s, float(normal[0]) * s, 0.0])
+
+
+class NotFlatFrameError(ValueError):
+    """A FOLD frame holds a 3-D folded form that this library cannot rebuild (3-D
+    ``vertices_coords`` without the ``l2f:open_fold`` record it writes itself)."""
+
+
+@dataclass(frozen=True, eq=False)
+class OpenFold:
+    """One open (partial) fold of a flat base state (see the module docstring).
+
+    ``moving``: the face mask that rotates (the 180° fold's moving set); the rotation is
+    by ``angle`` degrees (0 < angle < 180) about the line through ``point`` along
+    ``axis`` (unit, model plane), right-handed, so that the moving faces lift towards
+    ``towards`` (+1: model +z). ``normal``/``offset``/``moving_side``: the fold line
+    n·x = d and the side M lay on. ``hinges``: the CP edges whose angle the fold changes;
+    ``base_alpha`` their (and every edge's) angles in the base; ``alpha_flat`` the hinges'
+    angles after the 180° fold. ``base_checked``: the base carried the layer-check mark.
+    """
+
+    moving: np.ndarray
+    hinges: np.ndarray
+    normal: np.ndarray
+    offset: float
+    moving_side: int
+    towards: int
+    angle: float
+    base_alpha: np.ndarray
+    alpha_flat: np.ndarray
+    base_checked: bool = False
+
+    @property
+    def point(self) -> np.ndarray:
+        """The point of the fold line nearest the origin (model frame)."""
+        return self.offset * self.normal
+
+    @property
+    def axis(self) -> np.ndarray:
+        """Unit 3-D rotation axis: rotating by +angle about it lifts M towards ``towards``."""
+        return fold_axis(self.normal, self.moving_side, self.towards)
+
+    @property
+    def signed_angle(self) -> float:
+        """The angle with the swing's sign: + towards model +z."""
+        return self.towards * self.angle
+
+    def rotation(self) -> np.ndarray:
+        return rotation3d(self.axis, self.angle)
+
+    def with_angle(self, angle: float) -> OpenFold:
+        return OpenFold(
+            moving=self.moving,
+            hinges=self.hinges,
+            normal=self.normal,
+            offset=self.offset,
+            moving_side=self.moving_side,
+            towards=self.towards,
+            angle=float(angle),
+            base_alpha=self.base_alpha,
+            alpha_flat=self.alpha_flat,
+            base_checked=self.base_checked,
+        )
+
+    def hinge_alpha(self, angle: float | None = None) -> np.ndarray:
+        """The hinges' α at ``angle`` (default: this fold's): the dihedral angle moves
+        linearly from the base's to the 180° fold's, α₀ + (α₁₈₀ − α₀)·θ/180."""
+        th = self.angle if angle is None else angle
+        a0 = self.base_alpha[self.hinges]
+        return a0 + (self.alpha_flat - a0) * (th / 180.0)
+
+    def key_parts(self, scale: float) -> list[np.ndarray]:
+        return [
+            np.packbits(np.asarray(self.moving, dtype=bool)).astype(np.float64),
+            np.asarray(self.hinges, dtype=np.float64),
+            np.round(self.normal, KEY_DECIMALS),
+            np.round(np.array([self.offset / scale]), KEY_DECIMALS),
+            np.array([self.moving_side, self.towards, self.angle], dtype=np.float64),
+            np.round(self.base_alpha, 6),
+            np.round(self.alpha_flat, 6),
+        ]
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "moving_faces": np.flatnonzero(self.moving).tolist(),
+            "hinges": [int(e) for e in self.hinges.tolist()],
+            "normal": [float(x) for x in self.normal.tolist()],
+            "offset": float(self.offset),
+            "moving_side": int(self.moving_side),
+            "towards": int(self.towards),
+            "angle": _num(self.angle),
+            "base_alpha": [_num(a) for a in self.base_alpha.tolist()],
+            "alpha_flat": [_num(a) for a in self.alpha_flat.tolist()],
+        }
+
+    @classmethod
+    def from_json(cls, data: dict[str, Any], n_faces: int, n_edges: int) -> OpenFold:
+        try:
+            moving = np.zeros(n_faces, dtype=bool)
+            moving[np.asarray(data["moving_faces"], dtype=np.int64)] = True
+            hinges = np.asarray(data["hinges"], dtype=np.int64).reshape(-1)
+            base_alpha = np.asarray(data["base_alpha"], dtype=float).reshape(-1)
+            alpha_flat = np.asarray(data["alpha_flat"], dtype=float).reshape(-1)
+            normal = np.asarray(data["normal"], dtype=float).reshape(2)
+            angle = float(data["angle"])
+            out = cls(
+                moving=_ro(moving),
+                hinges=_ro(hinges),
+                normal=_ro(normal),
+                offset=float(data["offset"]),
+                moving_side=int(data["moving_side"]),
+                towards=int(data["towards"]),
+                angle=angle,
+                base_alpha=_ro(base_alpha),
+                alpha_flat=_ro(alpha_flat),
+            )
+        except (KeyError, TypeError, ValueError, IndexError) as exc:
+            raise NotFlatFrameError(f"l2f:open_fold is malformed: {exc}") from None
+        if (
+            len(base_alpha) != n_edges
+            or len(alpha_flat) != len(hinges)
+            or not 0.0 < angle < 180.0
+            or out.towards not in (-1, 1)
+            or out.moving_side not in (-1, 1)
+            or ((hinges < 0) | (hinges >= n_edges)).any()
+        ):
+            raise NotFlatFrameError("l2f:open_fold does not fit this crease pattern")
+        return out
 
 
 #: Per CP: for every vertex, the first face (in face order) that contains it (-1: none)
@@ -139,7 +313,8 @@ def _ro(a: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True, eq=False)
 class FoldState:
-    """A flat folding state of a crease pattern (see the module docstring)."""
+    """A folding state of a crease pattern: flat, or a flat base with one open fold
+    (see the module docstring)."""
 
     cp: CreasePattern
     alpha: np.ndarray
@@ -151,6 +326,7 @@ class FoldState:
     psi: int = 0
     flipped: bool = False
     t: int = 0
+    open_fold: OpenFold | None = None
 
     # ------------------------------------------------------------------ building
     @classmethod
@@ -182,6 +358,7 @@ class FoldState:
             "psi": self.psi,
             "flipped": self.flipped,
             "t": self.t,
+            "open_fold": self.open_fold,
         }
         for key, value in changes.items():
             data[key] = _ro(np.asarray(value)) if isinstance(value, np.ndarray) else value
@@ -193,6 +370,79 @@ class FoldState:
         if _layers_checked(self) and _KEEPS_CHECK.issuperset(changes):
             _mark_layers_checked(new)
         return new
+
+    # ------------------------------------------------------------------ 3-D
+    @property
+    def is_flat(self) -> bool:
+        """True unless the state carries an open (partial) fold."""
+        return self.open_fold is None
+
+    def base_state(self) -> FoldState:
+        """The flat base of a 3-D state (its own isometries and layer order, the base's
+        α, this state's crease memory, view and step count); a flat state itself."""
+        of = self.open_fold
+        if of is None:
+            return self
+        base = FoldState(
+            cp=self.cp,
+            alpha=of.base_alpha,
+            rho=self.rho,
+            faces_matrix=self.faces_matrix,
+            faces_translation=self.faces_translation,
+            pairs=self.pairs,
+            above=self.above,
+            psi=self.psi,
+            flipped=self.flipped,
+            t=self.t,
+        )
+        for derived in ("faces_orientation", "vertices_folded"):  # same isometries
+            if derived in self.__dict__:
+                base.__dict__[derived] = self.__dict__[derived]
+        if of.base_checked:
+            _mark_layers_checked(base)
+        return base
+
+    def faces_transform3d(self) -> tuple[np.ndarray, np.ndarray]:
+        """Per face the rigid map paper → model frame in 3-D, ``X = R @ (x, y, 0) + T``:
+        ``(R (F, 3, 3), T (F, 3))``. Flat faces: the isometry lifted (``R[2, 2]`` is the
+        orientation, so a flipped face's normal points to −z); the open fold's moving
+        faces: that, followed by the rotation about the fold line."""
+        got = self.__dict__.get("_transform3d")
+        if got is None:
+            n_f = self.cp.n_faces
+            rot = np.zeros((n_f, 3, 3))
+            rot[:, :2, :2] = self.faces_matrix
+            rot[:, 2, 2] = self.faces_orientation
+            trans = np.zeros((n_f, 3))
+            trans[:, :2] = self.faces_translation
+            of = self.open_fold
+            if of is not None:
+                q = of.rotation()
+                p = np.array([*of.point, 0.0])
+                m = np.asarray(of.moving, dtype=bool)
+                rot[m] = q @ rot[m]
+                trans[m] = (trans[m] - p) @ q.T + p
+            got = (_ro(rot), _ro(trans))
+            self.__dict__["_transform3d"] = got
+        return got
+
+    @cached_property
+    def vertices_folded3d(self) -> np.ndarray:
+        """Folded vertex positions in 3-D, model frame (through each vertex's first face;
+        a flat state's have z = 0)."""
+        first, xy = _first_faces(self.cp)
+        rot, trans = self.faces_transform3d()
+        r = rot.take(first, axis=0)
+        out = r[:, :, 0] * xy[0][:, None] + r[:, :, 1] * xy[1][:, None] + trans.take(first, axis=0)
+        unplaced = _UNPLACED.get(self.cp)
+        if unplaced is not None:
+            out[unplaced] = 0.0
+        return _ro(out)
+
+    @cached_property
+    def vertices_view3d(self) -> np.ndarray:
+        """:attr:`vertices_folded3d` as the viewer sees them (:func:`view_matrix3d`)."""
+        return _ro(self.vertices_folded3d @ view_matrix3d(self.psi, self.flipped).T)
 
     # ------------------------------------------------------------------ derived
     @cached_property
@@ -262,6 +512,10 @@ class FoldState:
         h.update(np.asarray(self.pairs)[order].tobytes())
         h.update(np.asarray(self.above)[order].tobytes())
         h.update(np.array([self.psi % 8, int(self.flipped), self.t], dtype=np.int64).tobytes())
+        if self.open_fold is not None:
+            h.update(b"open-fold")
+            for arr in self.open_fold.key_parts(scale):
+                h.update((arr + 0.0).tobytes())
         return h.digest()
 
     def __hash__(self) -> int:
@@ -272,7 +526,11 @@ class FoldState:
 
     # ------------------------------------------------------------------ FOLD
     def to_fold_frame(self, action: dict[str, Any] | None = None) -> dict[str, Any]:
-        """This state as a FOLD ``foldedForm`` frame (view-frame coordinates)."""
+        """This state as a FOLD ``foldedForm`` frame (view-frame coordinates).
+
+        A 3-D state writes its folded 3-D ``vertices_coords`` (``frame_attributes``
+        ``3D``), the flat base's 2-D coordinates as ``l2f:base_vertices_coords`` and the
+        open fold as ``l2f:open_fold``; ``faceOrders`` is the base's layer order."""
         frame: dict[str, Any] = {
             "frame_classes": ["foldedForm"],
             "frame_attributes": ["2D"],
@@ -285,19 +543,54 @@ class FoldState:
             "l2f:t": int(self.t),
             "l2f:rho": [_num(r) for r in self.rho.tolist()],
         }
+        if self.open_fold is not None:
+            frame["frame_attributes"] = ["3D"]
+            frame["vertices_coords"] = self.vertices_view3d.tolist()
+            frame["l2f:base_vertices_coords"] = self.vertices_view.tolist()
+            frame["l2f:open_fold"] = self.open_fold.to_json()
         if action is not None:
             frame["l2f:action"] = action
         return frame
 
     @classmethod
     def from_fold_frame(cls, cp: CreasePattern, frame: dict[str, Any]) -> FoldState:
-        """Rebuild a state from :meth:`to_fold_frame` output on the same CP."""
+        """Rebuild a state from :meth:`to_fold_frame` output on the same CP.
+
+        A 3-D frame is rebuilt from its ``l2f:base_vertices_coords`` and ``l2f:open_fold``
+        and must reproduce its own 3-D ``vertices_coords`` (to 1e-6 of the CP's scale);
+        a 3-D frame without them raises :class:`NotFlatFrameError`."""
         psi = int(frame.get("l2f:psi", 0))
         flipped = bool(frame.get("l2f:flipped", False))
         view = view_matrix(psi, flipped)
-        folded = (
-            np.asarray(frame["vertices_coords"], dtype=float)[:, :2] @ view
-        )  # inverse: orthogonal
+        coords = np.asarray(frame["vertices_coords"], dtype=float)
+        open_json = frame.get("l2f:open_fold")
+        if open_json is not None:
+            if "l2f:base_vertices_coords" not in frame:
+                raise NotFlatFrameError("l2f:open_fold without l2f:base_vertices_coords")
+            base = cls.from_fold_frame(
+                cp,
+                {
+                    k: v
+                    for k, v in frame.items()
+                    if k not in ("l2f:open_fold", "l2f:base_vertices_coords")
+                }
+                | {"vertices_coords": frame["l2f:base_vertices_coords"]},
+            )
+            of = OpenFold.from_json(open_json, cp.n_faces, cp.n_edges)
+            state = base.evolve(open_fold=of)
+            if coords.shape != (cp.n_vertices, 3) or (
+                np.abs(state.vertices_view3d - coords).max(initial=0.0) > 1e-6 * cp.scale
+            ):
+                raise NotFlatFrameError(
+                    "the 3-D vertices_coords do not match l2f:open_fold on the base"
+                )
+            return state
+        if coords.ndim == 2 and coords.shape[1] == 3 and np.abs(coords[:, 2]).max(initial=0) > 0:
+            raise NotFlatFrameError(
+                "the frame is a 3-D folded form without l2f:open_fold: only flat states and "
+                "this library's own 3-D states can be rebuilt"
+            )
+        folded = coords[:, :2] @ view  # inverse: orthogonal
         mats = np.zeros((cp.n_faces, 2, 2))
         trans = np.zeros((cp.n_faces, 2))
         for f, cyc in enumerate(cp.faces_vertices):

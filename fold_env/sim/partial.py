@@ -1,0 +1,270 @@
+"""Partial fold angles: 3-D states and the exact 3-D face–face intersection check.
+
+A valley / mountain with angle θ ∈ {22.5, …, 157.5} on a flat state moves exactly the
+faces its 180° fold moves (:func:`~fold_env.sim.linefold.fold_along_line` decides them and
+checks every flat rule), but rotates them about the fold line by θ only: the result is a
+3-D :class:`~fold_env.sim.state.FoldState` with an :class:`~fold_env.sim.state.OpenFold`.
+The semantics and the reasons are in ``docs/ops.md`` ("Partial angles") and
+``docs/design/partial-angles.md``.
+
+**The check** (:func:`check_open_fold`), for the moving stack M rotated by φ about L:
+
+1. *Departure* (the limit φ → 0⁺ of paper of infinitesimal thickness): a stationary face
+   S that overlaps a moving face m in the base (a pair of the base's layer order) and lies
+   on the side m swings towards blocks the fold at every φ > 0 — m would have to rise
+   through S. This is how a flap lifted from under a stationary layer is caught, also
+   near the hinge: a stationary face above the flap that covers part of the hinge region
+   overlaps the flap, so it blocks a valley.
+2. *Exact 3-D crossing* at φ and at every 22.5° bin below it: every moving face against
+   every stationary face (pairs inside M move rigidly, pairs outside M stay coplanar and
+   ordered), boxes first, then for the candidates (numpy, vectorized over pairs) the open
+   convex polygons are tested: each polygon that strictly straddles the other's plane
+   meets it in an open chord on the planes' common line; the relative interiors meet iff
+   both polygons straddle and the two open chords overlap by more than
+   :data:`OVERLAP_RTOL`. Faces that only touch — along the hinge, at a shared vertex, an
+   edge resting on a face — have no overlap of open chords, so they pass by construction.
+   Coplanar pairs (only at 0° and 180°) are the layer order's business.
+
+Tolerances are relative to the crease pattern's scale: :data:`PLANE_RTOL` (a corner that
+close to a plane lies on it), :data:`OVERLAP_RTOL` (an overlap of chords up to that long
+is a touch).
+
+No torch, no env: numpy only.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..cp.pattern import CreasePattern
+from .state import FoldState, OpenFold, _ro
+
+__all__ = [
+    "OVERLAP_RTOL",
+    "PARTIAL_BINS",
+    "PLANE_RTOL",
+    "Intersection",
+    "check_open_fold",
+    "crossing_pairs",
+    "faces_polygons3d",
+    "open_fold_state",
+    "rigid_poses",
+]
+
+#: A polygon corner within this distance (× the CP's scale) of a plane lies on it.
+PLANE_RTOL = 1e-9
+#: Two open chords on the planes' common line that overlap by at most this length
+#: (× the CP's scale) only touch.
+OVERLAP_RTOL = 1e-9
+#: Angles (degrees) a partial fold may take: the bins of ``ANGLE_BINS`` below 180.
+PARTIAL_BINS: tuple[float, ...] = tuple(22.5 * k for k in range(1, 8))
+
+
+@dataclass(frozen=True)
+class Intersection:
+    """Why an open fold is refused: the kind (``departure``: m would rise through S;
+    ``crossing``: the faces' interiors cross in 3-D), the moving and the stationary
+    face, and the angle (degrees; 0 for a departure) where it happens."""
+
+    kind: str
+    moving_face: int
+    stationary_face: int
+    angle: float
+
+    @property
+    def message(self) -> str:
+        if self.kind == "departure":
+            return (
+                f"moving face {self.moving_face} lies under stationary face "
+                f"{self.stationary_face} on the side it swings to: it would pass through it"
+            )
+        return (
+            f"at {self.angle:g}° moving face {self.moving_face} passes through "
+            f"stationary face {self.stationary_face}"
+        )
+
+
+# ----------------------------------------------------------------------------- geometry
+def rigid_poses(
+    state: FoldState, moving: np.ndarray, point: np.ndarray, axis: np.ndarray, angle: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """The flat ``state``'s lifted isometries with ``moving`` rotated by ``angle`` degrees
+    about the line through ``point`` (model plane) along the unit 3-D ``axis``:
+    ``(R (F, 3, 3), T (F, 3))``, as :meth:`FoldState.faces_transform3d` builds them."""
+    from .state import rotation3d
+
+    n_f = state.cp.n_faces
+    rot = np.zeros((n_f, 3, 3))
+    rot[:, :2, :2] = state.faces_matrix
+    rot[:, 2, 2] = state.faces_orientation
+    trans = np.zeros((n_f, 3))
+    trans[:, :2] = state.faces_translation
+    q = rotation3d(axis, angle)
+    p = np.array([float(point[0]), float(point[1]), 0.0])
+    m = np.asarray(moving, dtype=bool)
+    rot[m] = q @ rot[m]
+    trans[m] = (trans[m] - p) @ q.T + p
+    return rot, trans
+
+
+def _padded_cycles(cp: CreasePattern) -> np.ndarray:
+    """(F, K) vertex cycles padded by repeating the first vertex (a zero-length side)."""
+    k = max((len(f) for f in cp.faces_vertices), default=1)
+    return np.array([[*f, *[f[0]] * (k - len(f))] for f in cp.faces_vertices], dtype=np.int64)
+
+
+def faces_polygons3d(cp: CreasePattern, rot: np.ndarray, trans: np.ndarray) -> np.ndarray:
+    """(F, K, 3) corners of every face posed by ``(rot, trans)`` (padded cycles)."""
+    cyc = _padded_cycles(cp)
+    xy = cp.vertices_coords[cyc]  # (F, K, 2)
+    return np.einsum("fij,fkj->fki", rot[:, :, :2], xy) + trans[:, None, :]
+
+
+def _chords(
+    poly: np.ndarray, n_other: np.ndarray, d_other: np.ndarray, line: np.ndarray, tol: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per pair: does polygon ``poly[p]`` strictly straddle the plane ``n·x = d`` of the
+    other face, and the ends (parameters along ``line[p]``) of its open chord there."""
+    s = np.einsum("pkj,pj->pk", poly, n_other) - d_other[:, None]
+    s[np.abs(s) <= tol] = 0.0
+    straddle = (s.max(axis=1) > 0) & (s.min(axis=1) < 0)
+    nxt = np.roll(poly, -1, axis=1)
+    s1 = np.roll(s, -1, axis=1)
+    cross = (s > 0) & (s1 < 0) | (s < 0) & (s1 > 0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        w = np.where(cross, s / (s - s1), np.nan)
+    pts = poly + w[..., None] * (nxt - poly)  # NaN where the side does not cross
+    t = np.einsum("pkj,pj->pk", pts, line)
+    t_on = np.einsum("pkj,pj->pk", poly, line)
+    t = np.where(s == 0, t_on, t)  # corners on the plane are chord ends too
+    t = np.where(cross | (s == 0), t, np.nan)
+    with np.errstate(all="ignore"):
+        lo = np.where(straddle, np.nanmin(np.where(straddle[:, None], t, 0.0), axis=1), 0.0)
+        hi = np.where(straddle, np.nanmax(np.where(straddle[:, None], t, 0.0), axis=1), 0.0)
+    return straddle, lo, hi
+
+
+def crossing_pairs(
+    cp: CreasePattern,
+    rot: np.ndarray,
+    trans: np.ndarray,
+    fa: np.ndarray,
+    fb: np.ndarray,
+) -> np.ndarray:
+    """Per candidate pair ``(fa[k], fb[k])`` of posed convex faces: the length by which
+    their relative interiors cross in 3-D (> ``OVERLAP_RTOL · scale`` means they do;
+    0 for pairs whose boxes are apart, coplanar or parallel pairs, and pairs that touch).
+
+    Vectorized over pairs: a box filter, then the open-chord test of the module
+    docstring on the survivors."""
+    fa = np.asarray(fa, dtype=np.int64)
+    fb = np.asarray(fb, dtype=np.int64)
+    out = np.zeros(len(fa))
+    if len(fa) == 0:
+        return out
+    tol = PLANE_RTOL * cp.scale
+    poly = faces_polygons3d(cp, rot, trans)  # (F, K, 3)
+    lo, hi = poly.min(axis=1), poly.max(axis=1)
+    boxes = (np.minimum(hi[fa], hi[fb]) - np.maximum(lo[fa], lo[fb]) >= -tol).all(axis=1)
+    k = np.flatnonzero(boxes)
+    if len(k) == 0:
+        return out
+    a, b = fa[k], fb[k]
+    normals = rot[:, :, 2]  # unit normals (rotations keep length)
+    offsets = np.einsum("fj,fj->f", normals, trans)  # the paper origin lies on the face
+    na, nb = normals[a], normals[b]
+    line = np.cross(na, nb)
+    length = np.linalg.norm(line, axis=1)
+    ok = length > 1e-12  # parallel (or coplanar) planes: no crossing of interiors
+    line = line / np.where(ok, length, 1.0)[:, None]
+    sa, a_lo, a_hi = _chords(poly[a], nb, offsets[b], line, tol)
+    sb, b_lo, b_hi = _chords(poly[b], na, offsets[a], line, tol)
+    depth = np.minimum(a_hi, b_hi) - np.maximum(a_lo, b_lo)
+    out[k] = np.where(ok & sa & sb, np.maximum(depth, 0.0), 0.0)
+    return out
+
+
+# ----------------------------------------------------------------------------- check
+def _departure(base: FoldState, moving: np.ndarray, towards: int) -> tuple[int, int] | None:
+    """The first (moving, stationary) pair of the base's layer order in which the
+    stationary face lies on the side the moving one swings towards."""
+    p = base.pairs
+    if len(p) == 0:
+        return None
+    mi, mj = moving[p[:, 0]], moving[p[:, 1]]
+    # above = +1: i above j (model +z). i moving, j stationary: S above m iff above = -1.
+    bad = (mi & ~mj & (base.above * towards < 0)) | (~mi & mj & (base.above * towards > 0))
+    hit = np.flatnonzero(bad)
+    if len(hit) == 0:
+        return None
+    i, j = (int(f) for f in p[hit[0]])
+    return (i, j) if moving[i] else (j, i)
+
+
+def check_open_fold(
+    base: FoldState,
+    moving: np.ndarray,
+    point: np.ndarray,
+    axis: np.ndarray,
+    towards: int,
+    angle: float,
+    *,
+    bins: bool = True,
+) -> Intersection | None:
+    """The intersection check of the module docstring for the flat ``base`` with the
+    faces of ``moving`` rotated about the line through ``point`` along ``axis`` (the
+    right-handed sense that lifts them towards ``towards``) by ``angle`` degrees, and
+    (``bins``) by every 22.5° bin below it. None when it passes."""
+    if not base.is_flat:
+        raise ValueError("check_open_fold takes the flat base of an open fold")
+    moving = np.asarray(moving, dtype=bool)
+    dep = _departure(base, moving, towards)
+    if dep is not None:
+        return Intersection("departure", dep[0], dep[1], 0.0)
+    mov = np.flatnonzero(moving)
+    fix = np.flatnonzero(~moving)
+    fa = np.repeat(mov, len(fix))
+    fb = np.tile(fix, len(mov))
+    angles = [a for a in PARTIAL_BINS if a < angle] + [float(angle)] if bins else [float(angle)]
+    tol = OVERLAP_RTOL * base.cp.scale
+    for a in angles:
+        rot, trans = rigid_poses(base, moving, point, axis, a)
+        depth = crossing_pairs(base.cp, rot, trans, fa, fb)
+        hit = np.flatnonzero(depth > tol)
+        if len(hit):
+            return Intersection("crossing", int(fa[hit[0]]), int(fb[hit[0]]), float(a))
+    return None
+
+
+def open_fold_state(
+    base: FoldState,
+    flat: FoldState,
+    moving: np.ndarray,
+    hinges: np.ndarray,
+    normal: np.ndarray,
+    offset: float,
+    moving_side: int,
+    towards: int,
+    angle: float,
+) -> FoldState:
+    """The 3-D state of the open fold at ``angle`` of the flat ``base`` whose 180° fold is
+    ``flat`` (moving set, hinges, line n·x = d and sides as that fold chose them): the
+    base's geometry and layer order, the hinges at their partial α, ρ = max(ρ, |α|/180)."""
+    of = OpenFold(
+        moving=_ro(np.asarray(moving, dtype=bool).copy()),
+        hinges=_ro(np.asarray(hinges, dtype=np.int64).copy()),
+        normal=_ro(np.asarray(normal, dtype=float).copy()),
+        offset=float(offset),
+        moving_side=int(moving_side),
+        towards=int(towards),
+        angle=float(angle),
+        base_alpha=base.alpha,
+        alpha_flat=_ro(flat.alpha[np.asarray(hinges, dtype=np.int64)].copy()),
+        base_checked=bool(base.__dict__.get("_layers_checked", False)),
+    )
+    alpha = base.alpha.copy()
+    alpha[of.hinges] = of.hinge_alpha()
+    rho = np.maximum(base.rho, np.abs(alpha) / 180.0)
+    return base.evolve(alpha=alpha, rho=rho, open_fold=of)
