@@ -27,6 +27,8 @@ splits faces), then compared face by face:
   by the rotation, and by 180° about its vertical axis for a turn over.
 * *Anything else* (collapse, squash, petal: faces reflected across different lines) —
   a cross-fade from the start picture to the end picture.
+* *An open fold* (a partial angle, a change of it, its completion at 180° or its unfold):
+  the moving stack turns about the fold line from the start's angle to the end's.
 * *Nothing moves* (precrease, stop) — the end state is held.
 
 Times follow a smooth ease (``(1 − cos πτ)/2``), and the last frame of each step is the
@@ -53,6 +55,7 @@ from .view3d import (
     edge_styles,
     frame_camera,
     layer_levels,
+    model_poses,
     render_mesh,
     view_rotation,
 )
@@ -91,8 +94,8 @@ def _states_and_actions(episode: Any) -> tuple[list[FoldState], list[Any] | None
 # ============================================================================ motion
 @dataclass(frozen=True)
 class StepMotion:
-    """How one step moves (see the module docstring). ``kind`` is ``fold``, ``view``,
-    ``fade`` or ``hold``; ``start`` is the start state carried onto ``end``'s pattern
+    """How one step moves (see the module docstring). ``kind`` is ``fold``, ``open``,
+    ``view``, ``fade`` or ``hold``; ``start`` is the start state carried onto ``end``'s pattern
     (None when that is impossible, which forces a fade)."""
 
     kind: str
@@ -102,23 +105,67 @@ class StepMotion:
     axis_point: np.ndarray | None = None  # a point of the fold line L (model frame)
     axis_dir: np.ndarray | None = None  # its unit direction
     sense: np.ndarray | None = None  # (F,) +1 turns up through model +z, -1 down
+    angles: tuple[float, float] | None = None  # an ``open`` step: start and end angle
+    holder: FoldState | None = None  # an ``open`` step: the state holding the open fold
 
 
 def _model_poses(state: FoldState, levels: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    n = state.cp.n_faces
-    rot = np.zeros((n, 3, 3))
-    rot[:, :2, :2] = state.faces_matrix
-    rot[:, 2, 2] = np.linalg.det(state.faces_matrix)
-    trans = np.zeros((n, 3))
-    trans[:, :2] = state.faces_translation
-    trans[:, 2] = levels * (LAYER_GAP * state.cp.scale)
-    return rot, trans
+    return model_poses(state, levels, layer_gap=LAYER_GAP)
+
+
+def _open_motion(s0: FoldState, s1: FoldState) -> StepMotion:
+    """A step into, within or out of an open (partial) fold: the moving stack turns about
+    the fold line from the start's angle to the end's (a flat end counts as 0° or 180°
+    when its faces sit where the open fold puts them at that angle); else a fade."""
+    n = s1.cp.n_faces
+    none = np.zeros(n, dtype=bool)
+    if s0.cp is not s1.cp or s0.psi % 8 != s1.psi % 8 or s0.flipped != s1.flipped:
+        return StepMotion("fade", s0 if s0.cp is s1.cp else None, s1, none)
+    holder = s1 if s1.open_fold is not None else s0
+    of = holder.open_fold
+    assert of is not None
+    tol = 1e3 * MOTION_RTOL * s1.cp.scale
+
+    def angle_of(s: FoldState) -> float | None:
+        if s is holder:
+            return of.angle
+        if s.open_fold is not None:
+            o = s.open_fold
+            same = (
+                np.array_equal(o.moving, of.moving)
+                and np.allclose(o.axis, of.axis, atol=1e-12)
+                and abs(o.offset - of.offset) <= tol
+            )
+            return o.angle if same else None
+        rot, trans = s.faces_transform3d()
+        for a in (0.0, 180.0):
+            r, t = holder.evolve(open_fold=of.with_angle(a)).faces_transform3d()
+            if np.abs(r - rot).max() <= 1e-9 and np.abs(t - trans).max() <= tol:
+                return a
+        return None
+
+    a0, a1 = angle_of(s0), angle_of(s1)
+    if a0 is None or a1 is None:
+        return StepMotion("fade", s0, s1, none)
+    return StepMotion(
+        "open",
+        s0,
+        s1,
+        np.asarray(of.moving, dtype=bool).copy(),
+        of.point,
+        of.axis[:2],
+        None,
+        (a0, a1),
+        holder,
+    )
 
 
 def step_motion(s0: FoldState, s1: FoldState) -> StepMotion:
     """Classify the step ``s0 → s1`` and find its fold line and turning senses."""
     from ..sim.episode import refine_state
 
+    if not (s0.is_flat and s1.is_flat):
+        return _open_motion(s0, s1)
     cp = s1.cp
     n = cp.n_faces
     none = np.zeros(n, dtype=bool)
@@ -222,6 +269,19 @@ def step_poses(motion: StepMotion, tau: float) -> FacePoses:
         view = view_rotation(src.psi, src.flipped)
         return FacePoses(cp=end.cp, rot=view @ rot, trans=trans @ view.T)
     e = _ease(tau)
+    if motion.kind == "open":
+        assert motion.angles is not None and motion.holder is not None
+        a0, a1 = motion.angles
+        of = motion.holder.open_fold
+        assert of is not None
+        at = motion.holder.evolve(open_fold=of.with_angle(a0 + e * (a1 - a0)))
+        levels = layer_levels(motion.holder)
+        rot, trans = _model_poses(at, levels)
+        _, t_end = _model_poses(end, layer_levels(end))
+        _, t_end_here = _model_poses(motion.holder.evolve(open_fold=of.with_angle(a1)), levels)
+        trans = trans + e * (t_end - t_end_here)
+        view = view_rotation(end.psi, end.flipped)
+        return FacePoses(cp=end.cp, rot=view @ rot, trans=trans @ view.T)
     r0, t0 = _model_poses(start, layer_levels(start))
     _, t1 = _model_poses(end, layer_levels(end))
     if motion.kind == "view":

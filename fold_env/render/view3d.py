@@ -7,8 +7,10 @@ The picture is built in three layers, each reusable on its own:
    paper's front normal goes to ``R_f · (0, 0, 1)``). A flat state gives
    :func:`flat_poses`: the state's planar isometries in the view frame, each face lifted to
    ``z = level × δ`` where ``level`` is its depth in the state's layer order
-   (:func:`layer_levels`), so stacked layers never z-fight. Non-flat states (partial fold
-   angles) only need another way to make ``FacePoses``; everything below works on any.
+   (:func:`layer_levels`), so stacked layers never z-fight. A 3-D state (partial fold
+   angle) poses its open fold's moving stack by the state's own 3-D transforms
+   (:func:`state_poses`: the lifted stack turned about the fold line); everything below
+   works on any pose.
 2. **Mesh** (:func:`build_mesh`): two-sided paper. Each face is triangulated in paper
    coordinates (ear clipping, cached per crease pattern) and emitted twice: the front copy
    with the paper's counter-clockwise winding, offset ``+ε`` along the face normal, in the
@@ -76,9 +78,11 @@ __all__ = [
     "flat_poses",
     "frame_camera",
     "layer_levels",
+    "model_poses",
     "release_renderer",
     "render_mesh",
     "render_state",
+    "state_poses",
     "view_rotation",
 ]
 
@@ -192,18 +196,41 @@ def _layer_levels(state: FoldState) -> np.ndarray:
     return level
 
 
-def flat_poses(state: FoldState, *, layer_gap: float = LAYER_GAP) -> FacePoses:
-    """The 3-D poses of a flat state in the view frame (see the module docstring)."""
+def model_poses(
+    state: FoldState, levels: np.ndarray | None = None, *, layer_gap: float = LAYER_GAP
+) -> tuple[np.ndarray, np.ndarray]:
+    """Per face the 3-D pose in the *model* frame, ``(rot (F, 3, 3), trans (F, 3))``: the
+    state's :meth:`~fold_env.sim.state.FoldState.faces_transform3d`, each face lifted by
+    ``level × δ`` along its base stack's z first (``levels``: default
+    :func:`layer_levels`), so that a 3-D state's moving stack keeps its layer gaps as it
+    turns about the fold line."""
     cp = state.cp
-    n = cp.n_faces
-    rot = np.zeros((n, 3, 3))
-    rot[:, :2, :2] = state.faces_matrix
-    rot[:, 2, 2] = np.linalg.det(state.faces_matrix)  # reflections turn the normal over
-    trans = np.zeros((n, 3))
-    trans[:, :2] = state.faces_translation
-    trans[:, 2] = layer_levels(state) * (layer_gap * cp.scale)
+    if levels is None:
+        levels = layer_levels(state)
+    rot, trans = state.faces_transform3d()
+    rot, trans = rot.copy(), trans.copy()
+    lift = np.asarray(levels, dtype=float) * (layer_gap * cp.scale)
+    of = state.open_fold
+    if of is None:
+        trans[:, 2] += lift
+    else:
+        m = np.asarray(of.moving, dtype=bool)
+        trans[~m, 2] += lift[~m]
+        trans[m] += lift[m, None] * (of.rotation() @ np.array([0.0, 0.0, 1.0]))[None, :]
+    return rot, trans
+
+
+def state_poses(state: FoldState, *, layer_gap: float = LAYER_GAP) -> FacePoses:
+    """The 3-D poses of a state (flat, or with an open fold) in the view frame."""
+    rot, trans = model_poses(state, layer_gap=layer_gap)
     view = view_rotation(state.psi, state.flipped)
-    return FacePoses(cp=cp, rot=view @ rot, trans=trans @ view.T)
+    return FacePoses(cp=state.cp, rot=view @ rot, trans=trans @ view.T)
+
+
+def flat_poses(state: FoldState, *, layer_gap: float = LAYER_GAP) -> FacePoses:
+    """The 3-D poses of a state in the view frame (see the module docstring); a 3-D
+    state's open fold is posed too (:func:`state_poses`, which this is)."""
+    return state_poses(state, layer_gap=layer_gap)
 
 
 # ============================================================================ mesh
@@ -608,7 +635,7 @@ def render_state(
     """
     if width < 1 or height < 1:
         raise ValueError(f"image size must be positive, got {width}x{height}")
-    mesh = build_mesh(flat_poses(state), edge_styles(state))
+    mesh = build_mesh(state_poses(state), edge_styles(state))
     if camera is None:
         camera = frame_camera(mesh.points, width, height, elevation=elevation)
     return render_mesh(mesh, camera, width, height, background=background, backend=backend)

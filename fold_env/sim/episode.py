@@ -46,7 +46,7 @@ from .actions import FoldAction
 from .flat import FlatGeometry
 from .program import LineStep
 from .program_io import LineFoldStep
-from .state import FoldState
+from .state import FoldState, NotFlatFrameError
 
 __all__ = [
     "episode_from_fold",
@@ -73,6 +73,10 @@ def refine_state(state: FoldState, final_cp: CreasePattern) -> FoldState:
     cp = state.cp
     if final_cp is cp:
         return state
+    if not state.is_flat:
+        raise ValueError(
+            "a 3-D state (open partial fold) cannot be carried onto another crease pattern"
+        )
     tol = ON_EDGE_RTOL * cp.scale
     parent_face = _parent_faces(cp, final_cp)
     parent_edge = _parent_edges(cp, final_cp, tol)
@@ -381,8 +385,15 @@ def _state_from_frame(
     coords = _finite_array(frame.get("vertices_coords"), "vertices_coords")
     if coords.ndim != 2 or coords.shape[0] != cp.n_vertices or coords.shape[1] not in (2, 3):
         raise FormatError(f"vertices_coords must hold {cp.n_vertices} points")
-    if coords.shape[1] == 3 and np.abs(coords[:, 2]).max(initial=0.0) > 0:
-        raise FormatError("vertices_coords are 3-D: only flat states are supported")
+    if (
+        coords.shape[1] == 3
+        and np.abs(coords[:, 2]).max(initial=0.0) > 0
+        and "l2f:open_fold" not in frame
+    ):
+        raise FormatError(
+            "vertices_coords are 3-D: only flat states and this library's own 3-D states "
+            "(with l2f:open_fold) are supported"
+        )
     angles = _finite_array(frame.get("edges_foldAngle"), "edges_foldAngle")
     if angles.shape != (cp.n_edges,) or np.abs(angles).max(initial=0.0) > 180:
         raise FormatError(f"edges_foldAngle must hold {cp.n_edges} angles in [-180, 180]")
@@ -411,7 +422,10 @@ def _state_from_frame(
             not isinstance(value, kind) or (kind is int and isinstance(value, bool))
         ):
             raise FormatError(f"{key} must be {'a boolean' if kind is bool else 'an integer'}")
-    return FoldState.from_fold_frame(cp, dict(frame))
+    try:
+        return FoldState.from_fold_frame(cp, dict(frame))
+    except NotFlatFrameError as exc:
+        raise FormatError(str(exc)) from None
 
 
 def _finite_array(data: Any, key: str) -> np.ndarray:

@@ -248,15 +248,19 @@ class Level0Sim:
         towards: int,
         act: FoldAction,
         t0: float,
+        prev: FoldState | None = None,
     ) -> StepResult:
         """A partial valley / mountain of the flat ``state`` whose 180° fold ``out`` is
         valid: the exact 3-D check at the angle and at every bin below it, then the open
-        fold (``fold_env/sim/partial.py``)."""
+        fold (``fold_env/sim/partial.py``). ``prev``: the state the step starts from when
+        it is not ``state`` (a 3-D state whose base ``state`` is): invalid answers return
+        it, the mask compares with it."""
+        prev = state if prev is None else prev
         assert out.state is not None and out.moving is not None and out.hinges is not None
         angle = float(act.angle)  # type: ignore[arg-type]
         if not _cp_geometry(state.cp).convex:
             return self._invalid(
-                state,
+                prev,
                 Reason.UNSUPPORTED,
                 Attribution(message="partial angles need convex faces; this CP has others"),
                 t0,
@@ -265,7 +269,7 @@ class Level0Sim:
         hit = check_open_fold(state, out.moving, d * n, of_axis, towards, angle)
         if hit is not None:
             return self._invalid(
-                state,
+                prev,
                 Reason.SELF_INTERSECTION,
                 Attribution(
                     faces=(hit.moving_face, hit.stationary_face),
@@ -277,7 +281,7 @@ class Level0Sim:
         nxt = open_fold_state(
             state, out.state, out.moving, out.hinges, n, d, moving_side, towards, angle
         )
-        return self._valid(state, nxt.evolve(t=state.t + 1), out, t0)
+        return self._valid(prev, nxt.evolve(t=prev.t + 1), out, t0)
 
     def _from_open(
         self, cp: CreasePattern, state: FoldState, act: FoldAction, t0: float
@@ -305,7 +309,9 @@ class Level0Sim:
                 if same_line and towards == of.towards and np.array_equal(out.moving, of.moving):
                     if act.angle == 180.0:
                         return self._valid(state, out.state.evolve(t=state.t + 1), out, t0)
-                    return self._open_fold(base, out, n, d, moving_side, towards, act, t0)
+                    return self._open_fold(
+                        base, out, n, d, moving_side, towards, act, t0, prev=state
+                    )
         return self._invalid(
             state,
             Reason.NOT_FLAT,

@@ -12,6 +12,12 @@
    ``above`` satisfies every layer constraint (M/V crease orientation, taco-taco,
    taco-tortilla, tortilla-tortilla, transitivity).
 
+A **3-D state** (an open partial fold) is verified as its flat base (all of the above),
+then in 3-D: the faces' 3-D transforms agree at every shared vertex, every crease's |α|
+is the angle between its two faces' front normals, and the open fold passes the exact
+intersection check of :func:`~fold_env.sim.partial.check_open_fold` (at its angle and
+every bin below it).
+
 It is the slow path: the step function never calls it; tests and property tests do.
 """
 
@@ -37,6 +43,8 @@ class VerifyReport:
 
 
 def verify_state(state: FoldState, *, tol: float = 1e-7) -> VerifyReport:
+    if not state.is_flat:
+        return _verify_open(state, tol)
     cp = state.cp
     tol_len = tol * cp.scale
     mats, trans = state.faces_matrix, state.faces_translation
@@ -120,5 +128,52 @@ def verify_state(state: FoldState, *, tol: float = 1e-7) -> VerifyReport:
             False,
             Reason.NO_LAYER_ORDER,
             Attribution(faces=tuple(faces), message=violations[0].kind),
+        )
+    return VerifyReport(True, Reason.OK)
+
+
+def _verify_open(state: FoldState, tol: float) -> VerifyReport:
+    from .partial import check_open_fold
+
+    of = state.open_fold
+    assert of is not None
+    base = state.base_state()
+    report = verify_state(base, tol=tol)
+    if not report.valid:
+        return report
+    cp = state.cp
+    rot, trans = state.faces_transform3d()
+    pos = np.full((cp.n_vertices, 3), np.nan)
+    for f, cyc in enumerate(cp.faces_vertices):
+        idx = np.asarray(cyc)
+        img = cp.vertices_coords[idx] @ rot[f][:, :2].T + trans[f]
+        known = ~np.isnan(pos[idx, 0])
+        if known.any() and np.abs(img[known] - pos[idx[known]]).max() > tol * cp.scale:
+            return VerifyReport(
+                False,
+                Reason.TEAR,
+                Attribution(faces=(f,), message="3-D faces disagree where a vertex lands"),
+            )
+        pos[idx[~known]] = img[~known]
+    ef = cp.edges_faces
+    inner = np.flatnonzero((ef >= 0).all(axis=1))
+    na, nb = rot[ef[inner, 0], :, 2], rot[ef[inner, 1], :, 2]
+    # atan2 of |cross| and dot: well conditioned near 0 and 180 (arccos is not)
+    cross = np.linalg.norm(np.cross(na, nb), axis=1)
+    dihedral = np.degrees(np.arctan2(cross, np.einsum("ej,ej->e", na, nb)))
+    off = np.abs(dihedral - np.abs(state.alpha[inner]))
+    if (off > 1e-6).any():
+        e = int(inner[np.argmax(off)])
+        return VerifyReport(
+            False,
+            Reason.PRECONDITION,
+            Attribution(edges=(e,), message="fold angle disagrees with the faces' 3-D motion"),
+        )
+    hit = check_open_fold(base, of.moving, of.point, of.axis, of.towards, of.angle)
+    if hit is not None:
+        return VerifyReport(
+            False,
+            Reason.SELF_INTERSECTION,
+            Attribution(faces=(hit.moving_face, hit.stationary_face), message=hit.message),
         )
     return VerifyReport(True, Reason.OK)

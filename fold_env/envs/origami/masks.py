@@ -14,11 +14,13 @@ affordable:
 * only the distinct canonical actions are evaluated (above);
 * cheap rejections first, by the meaning of two reason codes: an outline edge is never a
   seed crease (``edge_not_crease``), and an (op, side, scope, angle) the simulator answers
-  ``unsupported`` once ("not available in this simulator version": partial angles, a
-  compound op's ``flap`` scope) is unavailable for every seed;
-* actions that are *provably identical* are evaluated once. A flat ``valley`` /
-  ``mountain`` / ``precrease`` is :func:`~fold_env.sim.linefold.fold_along_line` of (fold
-  line, swing direction, moving set), and its steps 1-3
+  ``unsupported`` once ("not available in this simulator version": a compound op's
+  ``flap`` scope, a precrease at a partial angle) is unavailable for every seed;
+* actions that are *provably identical* are evaluated once (on flat states; a 3-D state
+  runs the simulator for each action, most answer ``not_flat`` at once). A flat
+  ``valley`` / ``mountain`` / ``precrease`` at an angle is
+  :func:`~fold_env.sim.linefold.fold_along_line` of (fold line, swing direction, moving
+  set, angle; a partial angle moves the 180° fold's faces), and its steps 1-3
   (:func:`~fold_env.sim.linefold.select_moving`, cheap) give the moving set: seeds on the
   same folded line whose moving sets agree (``all`` and ``flap`` often do) fold the same,
   and a precrease of a flat seed is valid iff the valley it mirrors is; steps 1-3 that
@@ -188,7 +190,11 @@ class MaskComputer:
                 if unsupported.get((act.op, act.side, act.scope, act.angle)):
                     # The simulator does not offer this op (at this angle) at all.
                     continue
-                if act.op in _LINE_GROUP_OPS and act.angle == 180.0:
+                if (
+                    act.op in _LINE_GROUP_OPS
+                    and state.is_flat
+                    and (act.angle == 180.0 or act.op is not Op.PRECREASE)
+                ):
                     if act.op is Op.PRECREASE and state.alpha[act.edge] != 0.0:
                         gkey = None  # the simulator's own precondition answers (cheaply)
                     else:
@@ -219,7 +225,8 @@ class MaskComputer:
         sides: dict[tuple, Any],
     ) -> tuple:
         """The fold a flat-state valley / mountain / precrease performs: (towards, line,
-        moving faces), or ``("rejected",)`` when steps 1-3 already refuse it."""
+        moving faces, angle), or ``("rejected",)`` when steps 1-3 already refuse it (a
+        partial angle moves the 180° fold's faces and is valid only if it is)."""
         e = int(act.edge)  # type: ignore[arg-type]
         line = lines.get(e)
         if line is None:
@@ -256,7 +263,7 @@ class MaskComputer:
         if isinstance(selected, LineFoldOutcome):
             return ("rejected",)
         moving, _hinges = selected
-        return ("fold", towards, lkey, np.packbits(moving).tobytes())
+        return ("fold", towards, lkey, np.packbits(moving).tobytes(), act.angle)
 
 
 def _state_key(state: FoldState) -> bytes:
@@ -325,8 +332,12 @@ class CandidateMasker:
         cand = st["ok"].copy()
         alpha, rho = state.alpha, state.rho
         e = st["edge"]
+        not_folded = np.abs(alpha) < 180.0 - 1e-9
+        if state.open_fold is not None:  # unfolding the open fold's hinges is allowed
+            not_folded = not_folded.copy()
+            not_folded[state.open_fold.hinges] = False
         for rows, bad in (
-            (st["unfold"], np.abs(alpha) < 180.0 - 1e-9),
+            (st["unfold"], not_folded),
             (st["precrease"], alpha != 0.0),
             (st["precreased_only"], rho <= 0),
         ):

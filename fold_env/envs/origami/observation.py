@@ -80,7 +80,10 @@ def node_edge_features(
     cp = task.cp
     nodes_c, edges_c, diam, b_label = _cp_constants(cp)
     nodes = nodes_c.copy()
-    fv = np.asarray(state.vertices_view, dtype=float)
+    # a 3-D state (open partial fold): the viewer's orthographic projection of the pose
+    fv = np.asarray(
+        state.vertices_view if state.is_flat else state.vertices_view3d[:, :2], dtype=float
+    )
     lo, hi = fv.min(axis=0), fv.max(axis=0)
     nodes[:, 2:4] = np.clip((fv - (lo + hi) / 2) / diam, -FEATURE_BOUND, FEATURE_BOUND)
     edges = np.zeros((cp.n_edges, len(spec.edge_feature_names)), dtype=np.float32)
