@@ -15,13 +15,16 @@ How a token action picks its fold (see ``docs/ops.md``):
   left face), ``right`` the paper on its right — wherever that paper lies now;
 * ``scope=all`` moves every layer on the seed face's side of L; ``flap`` the seed face's
   flap (``unfold`` always moves the flap);
-* valley swings towards the viewer, mountain away; ``angle`` must be 180 for flat states.
+* valley swings towards the viewer, mountain away; ``angle`` 180 folds flat, a smaller bin
+  stops the same fold at that angle: a 3-D state (:mod:`fold_env.sim.partial`).
 
 Implemented now: valley, mountain, precrease, unfold, inside_reverse, outside_reverse
 (:mod:`fold_env.sim.reverse`), turn_over, rotate, stop, and the compound ops collapse,
 squash, petal, rabbit_ear, sink (scope ``all``) by minimal-change completion from the seed
-(:mod:`fold_env.sim.completion`). Partial angles answer ``unsupported`` (a no-op); in line
-mode, :meth:`Level0Sim.collapse_line` changes listed precreased creases at once
+(:mod:`fold_env.sim.completion`). Partial valley / mountain angles give 3-D states; from
+one, only its open fold, its unfold, stop, turn_over and rotate are allowed (else
+``not_flat``, a no-op; ``docs/ops.md`` "Partial angles"). In line mode,
+:meth:`Level0Sim.collapse_line` changes listed precreased creases at once
 (:mod:`fold_env.sim.compound`).
 """
 
