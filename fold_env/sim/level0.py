@@ -28,6 +28,7 @@ mode, :meth:`Level0Sim.collapse_line` changes listed precreased creases at once
 from __future__ import annotations
 
 import time
+import weakref
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -127,7 +128,8 @@ class Level0Sim:
         self, cp: CreasePattern, state: FoldState, act: FoldAction, t0: float
     ) -> StepResult:
         e = int(act.edge)  # type: ignore[arg-type]
-        if cp.edges_is_boundary[e] or cp.edges_assignment[e] == "B":
+        outline, edges_vertices, edges_faces = _edge_lists(cp)
+        if outline[e]:
             return self._invalid(
                 state,
                 Reason.EDGE_NOT_CREASE,
@@ -143,12 +145,12 @@ class Level0Sim:
                 ),
                 t0,
             )
-        u, v = cp.edges_vertices[e]
+        u, v = edges_vertices[e]
         vf = state.vertices_folded
         n, d = line_through(vf[u], vf[v])
         # The side is the CP's: the paper left (or right) of u -> v moves; it lies on
         # whichever side of L its face is now.
-        seed = int(cp.edges_faces[e, 0 if act.side is Side.LEFT else 1])
+        seed = edges_faces[e][0 if act.side is Side.LEFT else 1]
         sides = side_of_faces(state, n, d)
         moving_side = int(sides[0][seed])
         viewer = -1 if state.flipped else 1
@@ -181,7 +183,7 @@ class Level0Sim:
                 )
             # Both faces of a folded edge lie on one side: unfolding moves the seed's flap
             # back the way it came.
-            other = int(cp.edges_faces[e, 1 if act.side is Side.LEFT else 0])
+            other = edges_faces[e][1 if act.side is Side.LEFT else 0]
             towards = 1 if state.order_of(seed, other) > 0 else -1
             scope = "flap"
         else:
@@ -236,7 +238,8 @@ class Level0Sim:
         else:
             mask = np.ones(nxt.cp.n_edges, dtype=bool)
         info = {
-            "attribution": Attribution().to_dict(),
+            # Attribution().to_dict(), written out (a fresh dict: callers may keep it)
+            "attribution": {"vertices": [], "edges": [], "faces": [], "message": ""},
             "moving_faces": []
             if out is None or out.moving is None
             else np.flatnonzero(out.moving).tolist(),
@@ -415,6 +418,13 @@ def _next_state(
     return out.state.evolve(t=state.t + 1)
 
 
+#: Parsed text actions by (text, n_edges): agents repeat the same few thousand strings,
+#: and a FoldAction is immutable. Only successful parses are kept (an error is raised
+#: afresh, with its message); cleared when full.
+_PARSED: dict[tuple[str, int], FoldAction] = {}
+_PARSED_MAX = 1 << 14
+
+
 def _as_action(action: Any, n_edges: int) -> FoldAction:
     if isinstance(action, FoldAction):
         if action.edge is not None and not 0 <= action.edge < n_edges:
@@ -423,11 +433,36 @@ def _as_action(action: Any, n_edges: int) -> FoldAction:
     if isinstance(action, dict):
         return FoldAction.from_dict(action, n_edges=n_edges)
     if isinstance(action, str):
+        got = _PARSED.get((action, n_edges))
+        if got is not None:
+            return got
         text = action.strip()
         if text.startswith("{"):
-            return FoldAction.from_json(text, n_edges=n_edges)
-        return FoldAction.from_text(text, n_edges=n_edges)
+            got = FoldAction.from_json(text, n_edges=n_edges)
+        else:
+            got = FoldAction.from_text(text, n_edges=n_edges)
+        if len(_PARSED) >= _PARSED_MAX:
+            _PARSED.clear()
+        _PARSED[(action, n_edges)] = got
+        return got
     return FoldAction.from_vector(action, n_edges=n_edges)
+
+
+#: Per CP: the seed-edge facts a token fold reads, as Python lists (indexing a numpy
+#: array one element at a time costs more than the list lookup): whether each edge is
+#: the outline, its ends and its [left, right] faces.
+_EDGE_LISTS: weakref.WeakKeyDictionary[
+    CreasePattern, tuple[list[bool], list[list[int]], list[list[int]]]
+] = weakref.WeakKeyDictionary()
+
+
+def _edge_lists(cp: CreasePattern) -> tuple[list[bool], list[list[int]], list[list[int]]]:
+    got = _EDGE_LISTS.get(cp)
+    if got is None:
+        outline = (cp.edges_is_boundary | (cp.edges_assignment == "B")).tolist()
+        got = (outline, cp.edges_vertices.tolist(), cp.edges_faces.tolist())
+        _EDGE_LISTS[cp] = got
+    return got
 
 
 def _paper_face_at(cp: CreasePattern, point: np.ndarray) -> int | None:

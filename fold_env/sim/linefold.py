@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import math
 import weakref
-from collections import deque
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -40,11 +39,21 @@ from .constraints import (
     TACO_TACO,
     TACO_TORTILLA,
     TORTILLA_TORTILLA,
+    _components,
     constraint_tables,
 )
 from .flat import FlatGeometry
 from .reasons import Attribution, Reason
-from .state import FoldState, _layers_checked, _mark_layers_checked, _share_vertices_folded
+from .state import (
+    FoldState,
+    _layers_checked,
+    _mark_layers_checked,
+    _orientation,
+    _place_vertices,
+    _raw_state,
+    _ro,
+    _share_vertices_folded,
+)
 
 __all__ = [
     "LineFoldOutcome",
@@ -167,13 +176,35 @@ def reflect_moving(state: FoldState, moving: np.ndarray, n: np.ndarray, d: float
 
     Only the moved faces' vertices are refolded; the others keep their positions.
     """
+    mats, trans, vf = _reflected(state, np.flatnonzero(moving), n, d)
+    return _moved_state(state, mats, trans, vf)
+
+
+def _reflected(
+    state: FoldState, mov: np.ndarray, n: np.ndarray, d: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``faces_matrix``, ``faces_translation`` and ``vertices_folded`` of ``state`` with
+    the faces ``mov`` (indices) reflected across n·x = d, as plain arrays (the simple
+    fold builds its one new state from them at the end)."""
     r, t = _reflect(n, d)
     mats = state.faces_matrix.copy()
     trans = state.faces_translation.copy()
-    mats[moving] = r @ mats[moving]
-    trans[moving] = trans[moving] @ r.T + t
+    mats[mov] = r @ mats[mov]
+    trans[mov] = trans[mov] @ r.T + t
+    # the same bits as FoldState.vertices_folded of the moved state (see _place_vertices)
+    vf = _place_vertices(state.cp, mats, trans) if len(mov) else state.vertices_folded
+    return mats, trans, vf
+
+
+def _moved_state(
+    state: FoldState, mats: np.ndarray, trans: np.ndarray, vf: np.ndarray
+) -> FoldState:
+    """``state.evolve(faces_matrix=mats, faces_translation=trans)`` with its vertices."""
     moved = state.evolve(faces_matrix=mats, faces_translation=trans)
-    _share_vertices_folded(moved, state, moving)
+    if vf is state.vertices_folded:
+        moved.__dict__["vertices_folded"] = vf
+    else:
+        moved.__dict__["vertices_folded"] = _ro(vf)
     return moved
 
 
@@ -204,13 +235,11 @@ def fold_along_line(
     (the reference the property tests compare with). ``sides``: :func:`side_of_faces` of
     this line on ``state``, if the caller has it already.
     """
-    from .layers import build_layer_problem, check_orders
-
     cp = state.cp
     n = np.asarray(n, dtype=float)
     if sides is None:
         sides = side_of_faces(state, n, d)
-    selected = select_moving(
+    selected = _select_moving(
         state,
         n,
         d,
@@ -219,21 +248,25 @@ def fold_along_line(
         seed_face=seed_face,
         flap_mask=flap_mask,
         towards=towards,
+        in_the_way=True,
         sides=sides,
     )
     if isinstance(selected, LineFoldOutcome):
         return selected
-    moving, hinges = selected
+    moving, hinges, on_line = selected
     ef = cp.edges_faces
 
-    moved = reflect_moving(state, moving, n, d)
+    mats, trans, vf = _reflected(state, np.flatnonzero(moving), n, d)
     if incremental:
         fast = _incremental_fold(
-            state, moved, n, sides, moving, hinges, moving_side, towards, verify
+            state, mats, trans, vf, n, sides, moving, hinges, on_line, moving_side, towards, verify
         )
         if isinstance(fast, LineFoldOutcome):
             return fast
 
+    from .layers import build_layer_problem, check_orders
+
+    moved = _moved_state(state, mats, trans, vf)
     # Provisional crease labels: hinges become U (folded, sense decided by the stack) or F.
     was_folded = np.abs(state.alpha[hinges]) >= 180.0 - 1e-9
     assign = layer_assignment(state)
@@ -364,13 +397,44 @@ def select_moving(
     moving paper is joined to fixed paper off L, or nothing holds the moving part.
     ``sides``: :func:`side_of_faces` of this line, if the caller has it.
     """
-    cp = state.cp
     n = np.asarray(n, dtype=float)
-    side, s = side_of_faces(state, n, d) if sides is None else sides
-    on_line = _edges_on_line(cp, s)
+    got = _select_moving(
+        state,
+        n,
+        d,
+        moving_side=moving_side,
+        scope=scope,
+        seed_face=seed_face,
+        flap_mask=flap_mask,
+        towards=towards,
+        in_the_way=in_the_way,
+        sides=side_of_faces(state, n, d) if sides is None else sides,
+    )
+    return got if isinstance(got, LineFoldOutcome) else got[:2]
+
+
+def _select_moving(
+    state: FoldState,
+    n: np.ndarray,
+    d: float,
+    *,
+    moving_side: int,
+    scope: str,
+    seed_face: int | None,
+    flap_mask: np.ndarray | None,
+    towards: int,
+    in_the_way: bool,
+    sides: tuple[np.ndarray, np.ndarray],
+) -> LineFoldOutcome | tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`select_moving`, also returning the edges-on-L mask (the incremental fold
+    needs it again)."""
+    cp = state.cp
+    geo = _cp_geometry(cp)
+    side, s = sides
+    on_line = (s.take(geo.ev0) == 0) & (s.take(geo.ev1) == 0)
     candidates = side == moving_side
     if scope == "all":
-        moving = candidates.copy()
+        moving = candidates
     elif scope == "flap":
         if flap_mask is None:
             if seed_face is None or not candidates[seed_face]:
@@ -382,7 +446,7 @@ def select_moving(
                         message="the flap's seed face is not on the moving side",
                     ),
                 )
-            flap_mask = flap_region(
+            flap_mask = _flap_region(
                 state,
                 n,
                 d,
@@ -390,12 +454,13 @@ def select_moving(
                 moving_side=moving_side,
                 towards=towards,
                 in_the_way=in_the_way,
+                sides=sides,
             )
         moving = candidates & np.asarray(flap_mask, dtype=bool)
     else:
         raise ValueError(f"unknown scope {scope!r}")
     # A crossed face that would have to move means the CP has no crease there.
-    crossed = np.flatnonzero((side == 0) & (flap_mask if scope == "flap" else True))
+    crossed = np.flatnonzero((side == 0) & flap_mask if scope == "flap" else side == 0)
     if len(crossed):
         return LineFoldOutcome(
             False,
@@ -411,10 +476,9 @@ def select_moving(
         )
 
     # No tearing: edges between M and the rest lie on L.
-    geo = _cp_geometry(cp)
     cut = geo.both & (moving.take(geo.ef0) != moving.take(geo.ef1))
-    torn = np.flatnonzero(cut & ~on_line)
-    if len(torn):
+    if (cut > on_line).any():  # cut and not on L (booleans)
+        torn = np.flatnonzero(cut & ~on_line)
         return LineFoldOutcome(
             False,
             Reason.TEAR,
@@ -434,7 +498,7 @@ def select_moving(
                 message="nothing holds the moving part: it is the whole model (use turn_over)",
             ),
         )
-    return moving, hinges
+    return moving, hinges, on_line
 
 
 def layer_assignment(state: FoldState) -> np.ndarray:
@@ -465,30 +529,57 @@ def flap_region(
     must move too, with its own flap (skipped when ``in_the_way`` is False: a reverse
     fold's halves swing towards each other, not towards one side).
     """
-    cp = state.cp
-    side, s = side_of_faces(state, n, d)
-    allowed = side != -moving_side
-    ev = cp.edges_vertices
-    reach = np.maximum(s[ev[:, 0]] * moving_side, s[ev[:, 1]] * moving_side) > 0
-    ff, fe = cp.faces_faces, cp.faces_edges
+    n = np.asarray(n, dtype=float)
+    return _flap_region(
+        state,
+        n,
+        d,
+        seed,
+        moving_side=moving_side,
+        towards=towards,
+        in_the_way=in_the_way,
+        sides=side_of_faces(state, n, d),
+    )
 
-    def grow(start: int, mask: np.ndarray) -> None:
-        mask[start] = True
-        queue = deque([start])
-        while queue:
-            f = queue.popleft()
-            for e, g in zip(fe[f].tolist(), ff[f].tolist(), strict=True):
-                if g >= 0 and not mask[g] and allowed[g] and reach[e]:
-                    mask[g] = True
-                    queue.append(g)
+
+def _flap_region(
+    state: FoldState,
+    n: np.ndarray,
+    d: float,
+    seed: int,
+    *,
+    moving_side: int,
+    towards: int,
+    in_the_way: bool,
+    sides: tuple[np.ndarray, np.ndarray],
+) -> np.ndarray:
+    """:func:`flap_region` given :func:`side_of_faces` of the line."""
+    cp = state.cp
+    geo = _cp_geometry(cp)
+    side, s = sides
+    allowed = side != -moving_side
+    reach = np.maximum(s.take(geo.ev0) * moving_side, s.take(geo.ev1) * moving_side) > 0
+    # "Joined beyond L" links two allowed faces across an edge that reaches into the
+    # moving side; a flap grown from an allowed face is its connected component in that
+    # graph (the set a breadth-first search reaches, whatever its order).
+    link = geo.both & reach
+    link &= allowed.take(geo.ef0)
+    link &= allowed.take(geo.ef1)
+    comp = _components(cp.n_faces, geo.ef0[link], geo.ef1[link])
 
     flap = np.zeros(cp.n_faces, dtype=bool)
-    grow(seed, flap)
+    if allowed[seed]:
+        flap |= comp == comp[seed]
+    else:  # a seed off the moving side holds only what is joined to it there
+        flap[seed] = True
+        for e, g in zip(cp.faces_edges[seed].tolist(), cp.faces_faces[seed].tolist(), strict=True):
+            if g >= 0 and reach[e] and allowed[g]:
+                flap |= comp == comp[g]
     if len(state.pairs) == 0 or not in_the_way:
         return flap
     i, j = state.pairs[:, 0], state.pairs[:, 1]
     above = state.above.astype(int)
-    parts = _moving_parts(state, n, d, moving_side, side)
+    parts = _MovingParts(state, n, d, moving_side, side)
     while True:
         # j is in the way of moving i when it lies on i's swing side (above i for +z).
         cand = np.concatenate(
@@ -501,28 +592,37 @@ def flap_region(
         if not new:
             return flap
         for g in new:
-            if not flap[g]:
-                grow(g, flap)
+            if not flap[g]:  # g is allowed: its whole component joins
+                flap |= comp == comp[g]
 
 
-def _moving_parts(
-    state: FoldState, n: np.ndarray, d: float, moving_side: int, side: np.ndarray
-) -> list[np.ndarray | None]:
+class _MovingParts:
     """Folded polygon (corner array) of each face's part on the moving side (None if it
-    has none)."""
-    cp = state.cp
-    vf = state.vertices_folded
-    tol = ON_LINE_RTOL * cp.scale
-    parts: list[np.ndarray | None] = []
-    for f, cyc in enumerate(cp.faces_vertices):
-        if side[f] == -moving_side:
-            parts.append(None)
-            continue
-        poly = vf[list(cyc)]
-        parts.append(
-            poly if side[f] == moving_side else clip_half_plane(poly, n, d, moving_side, tol)
-        )
-    return parts
+    has none), computed on first use: the "paper in the way" closure looks at a few
+    faces only."""
+
+    def __init__(
+        self, state: FoldState, n: np.ndarray, d: float, moving_side: int, side: np.ndarray
+    ) -> None:
+        self.state, self.n, self.d, self.moving_side, self.side = state, n, d, moving_side, side
+        self.tol = ON_LINE_RTOL * state.cp.scale
+        self.got: dict[int, np.ndarray | None] = {}
+
+    def __getitem__(self, f: int) -> np.ndarray | None:
+        if f in self.got:
+            return self.got[f]
+        side_f = self.side[f]
+        if side_f == -self.moving_side:
+            part = None
+        else:
+            poly = self.state.vertices_folded[list(self.state.cp.faces_vertices[f])]
+            part = (
+                poly
+                if side_f == self.moving_side
+                else clip_half_plane(poly, self.n, self.d, self.moving_side, self.tol)
+            )
+        self.got[f] = part
+        return part
 
 
 def clip_half_plane(
@@ -567,7 +667,7 @@ def convex_overlap(p: np.ndarray, q: np.ndarray) -> float:
 
 
 def _overlaps_flap(
-    parts: list[np.ndarray | None],
+    parts: _MovingParts | list[np.ndarray | None],
     g: int,
     flap: np.ndarray,
     state: FoldState,
@@ -665,11 +765,14 @@ def _cp_geometry(cp: CreasePattern) -> _CPGeometry:
 
 def _incremental_fold(
     state: FoldState,
-    moved: FoldState,
+    mats: np.ndarray,
+    trans: np.ndarray,
+    vf: np.ndarray,
     n: np.ndarray,
     sides: tuple[np.ndarray, np.ndarray],
     moving: np.ndarray,
     hinges: np.ndarray,
+    on_line: np.ndarray,
     moving_side: int,
     towards: int,
     verify: bool,
@@ -705,6 +808,10 @@ def _incremental_fold(
     """
     if not _layers_checked(state):
         return "the state's layers are not known to be checked"
+    # ``mats``, ``trans``, ``vf``: the moved faces' transforms and the vertices
+    # (:func:`_reflected`); ``on_line``: the edges on L. The new state is built once, at
+    # the end, from plain arrays: building intermediate states costs more than the
+    # arithmetic at these sizes.
     cp = state.cp
     geo = _cp_geometry(cp)
     if not geo.convex:
@@ -717,7 +824,6 @@ def _incremental_fold(
     n_f = cp.n_faces
 
     # -- new pairs: moved faces against the fixed faces off the moving side
-    vf = moved.vertices_folded
     poly = vf.T.take(geo.fv_t, axis=1)  # (2, K, F) corners, face-minor: numpy's inner
     lo, hi = poly.min(axis=1), poly.max(axis=1)  # loops then run over faces or pairs
     mov = np.flatnonzero(moving)
@@ -728,26 +834,23 @@ def _incremental_fold(
     fa, fb = mov.take(ci), fix.take(cj)
     if len(fa):
         # Separating axes: every side normal of both faces (folded: rotated or mirrored).
-        m = moved.faces_matrix.reshape(n_f, 4).T  # rows a00, a01, a10, a11
+        m = mats.reshape(n_f, 4).T  # rows a00, a01, a10, a11
         ax = m[0] * geo.nx + m[1] * geo.ny  # (K, F)
         ay = m[2] * geo.nx + m[3] * geo.ny
         px, py = poly[0], poly[1]
         own = ax[:, None] * px[None] + ay[:, None] * py[None]  # (K axes, K corners, F)
         own_lo, own_hi = own.min(axis=1), own.max(axis=1)
-
-        def overlap(x: np.ndarray, y: np.ndarray) -> np.ndarray:
-            """Least overlap of the projections of faces x and y on x's axes (per pair).
-            take() keeps the pair axis innermost in memory (``a[:, idx]`` would not)."""
-            other = ax.take(x, axis=1)[:, None] * px.take(y, axis=1)[None]
-            other += ay.take(x, axis=1)[:, None] * py.take(y, axis=1)[None]
-            ov = np.minimum(own_hi.take(x, axis=1), other.max(axis=1))
-            ov -= np.maximum(own_lo.take(x, axis=1), other.min(axis=1))
-            return ov.min(axis=0)
-
-        # the moved faces' axes first, the fixed faces' on the pairs they leave
-        depth = overlap(fa, fb)
-        live = np.flatnonzero(depth > touch)
-        depth[live] = np.minimum(depth[live], overlap(fb[live], fa[live]))
+        # Least overlap of the projections of faces x and y on x's axes, per pair: the
+        # moved faces' axes (first half) and the fixed faces' (second half) in one pass.
+        # take() keeps the pair axis innermost in memory (``a[:, idx]`` would not).
+        x, y = np.concatenate([fa, fb]), np.concatenate([fb, fa])
+        other = ax.take(x, axis=1)[:, None] * px.take(y, axis=1)[None]
+        other += ay.take(x, axis=1)[:, None] * py.take(y, axis=1)[None]
+        ov = np.minimum(own_hi.take(x, axis=1), other.max(axis=1))
+        ov -= np.maximum(own_lo.take(x, axis=1), other.min(axis=1))
+        ov = ov.min(axis=0)
+        depth, depth_back = ov[: len(fa)], ov[len(fa) :]
+        depth = np.where(depth > touch, np.minimum(depth, depth_back), depth)
         if ((depth > touch) & (depth < clear)).any():
             return "two faces overlap by a sliver"
         hit = depth >= clear
@@ -771,11 +874,10 @@ def _incremental_fold(
 
     # -- hinge crease angles (step 5): the moving face lies above the fixed one iff M
     # swings towards +z, so V iff that is the fixed face's front side
-    ef = cp.edges_faces
     was_folded = np.abs(state.alpha.take(hinges)) >= 180.0 - 1e-9
-    h_a = ef[hinges, 0]
-    h_fix = np.where(moving.take(h_a), ef[hinges, 1], h_a)
-    orient = moved.faces_orientation
+    h_a = geo.ef0.take(hinges)  # hinges have both faces
+    h_fix = np.where(moving.take(h_a), geo.ef1.take(hinges), h_a)
+    orient = _orientation(mats)
     alpha = state.alpha.copy()
     alpha[hinges] = np.where(
         was_folded, 0.0, np.where(towards * orient.take(h_fix) > 0, 180.0, -180.0)
@@ -783,7 +885,7 @@ def _incremental_fold(
 
     if verify:
         bad = _hinge_violations(
-            cp, geo, vf, n, s, side, moving, moving_side, hinges, keys, vals, touch, clear
+            cp, geo, vf, n, s, side, moving, moving_side, hinges, on_line, keys, vals, touch, clear
         )
         if isinstance(bad, str):
             return bad
@@ -802,7 +904,24 @@ def _incremental_fold(
     pairs = np.empty((len(keys), 2), dtype=np.int64)
     np.divmod(keys, n_f, out=(pairs[:, 0], pairs[:, 1]))
     rho = np.maximum(state.rho, np.abs(alpha) * (1.0 / 180.0))
-    new_state = moved.evolve(alpha=alpha, rho=rho, pairs=pairs, above=vals)
+    for arr in (alpha, rho, mats, trans, pairs, vals, vf, orient):
+        arr.setflags(write=False)  # all fresh and contiguous: what evolve's freezing does
+    new_state = _raw_state(
+        {
+            "cp": cp,
+            "alpha": alpha,
+            "rho": rho,
+            "faces_matrix": mats,
+            "faces_translation": trans,
+            "pairs": pairs,
+            "above": vals,
+            "psi": state.psi,
+            "flipped": state.flipped,
+            "t": state.t,
+            "faces_orientation": orient,
+            "vertices_folded": vf,
+        }
+    )
     if verify:
         _mark_layers_checked(new_state)
     return LineFoldOutcome(True, Reason.OK, state=new_state, moving=moving, hinges=hinges)
@@ -832,6 +951,7 @@ def _hinge_violations(
     moving: np.ndarray,
     moving_side: int,
     hinges: np.ndarray,
+    on_line: np.ndarray,
     keys: np.ndarray,
     vals: np.ndarray,
     touch: float,
@@ -851,7 +971,7 @@ def _hinge_violations(
     spans every crease on L it overlaps (taco-tortilla, or tortilla-tortilla with C = D).
     """
     ef = cp.edges_faces
-    el = np.flatnonzero(geo.interior & (s.take(geo.ev0) == 0) & (s.take(geo.ev1) == 0))
+    el = np.flatnonzero(geo.interior & on_line)
     t = vf[:, 0] * -float(n[1]) + vf[:, 1] * float(n[0])  # position along L
     tu, tv = t.take(geo.ev0.take(el)), t.take(geo.ev1.take(el))
     t0, t1 = np.minimum(tu, tv), np.maximum(tu, tv)

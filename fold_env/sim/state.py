@@ -137,6 +137,21 @@ def _ro(a: np.ndarray) -> np.ndarray:
     return a
 
 
+def _orientation(mats: np.ndarray) -> np.ndarray:
+    """+1 / −1 per face: the sign of its matrix's determinant (int8)."""
+    det = mats[:, 0, 0] * mats[:, 1, 1] - mats[:, 0, 1] * mats[:, 1, 0]
+    return np.sign(det).astype(np.int8)
+
+
+def _raw_state(fields: dict[str, Any]) -> FoldState:
+    """``FoldState(**fields)`` without the dataclass ``__init__`` (one field at a time
+    through ``object.__setattr__``): the step builds a few states per call. ``fields``
+    must name every field, arrays already frozen."""
+    new = object.__new__(FoldState)
+    new.__dict__.update(fields)
+    return new
+
+
 @dataclass(frozen=True, eq=False)
 class FoldState:
     """A flat folding state of a crease pattern (see the module docstring)."""
@@ -184,12 +199,15 @@ class FoldState:
             "t": self.t,
         }
         for key, value in changes.items():
+            if key not in data:
+                raise TypeError(f"FoldState has no field {key!r}")
             data[key] = _ro(np.asarray(value)) if isinstance(value, np.ndarray) else value
-        new = FoldState(**data)
+        new = _raw_state(data)
         if "faces_matrix" not in changes and "faces_translation" not in changes:
+            mine = self.__dict__
             for derived in ("faces_orientation", "vertices_folded"):  # same transforms
-                if derived in self.__dict__:
-                    new.__dict__[derived] = self.__dict__[derived]
+                if derived in mine:
+                    new.__dict__[derived] = mine[derived]
         if _layers_checked(self) and _KEEPS_CHECK.issuperset(changes):
             _mark_layers_checked(new)
         return new
@@ -198,9 +216,7 @@ class FoldState:
     @cached_property
     def faces_orientation(self) -> np.ndarray:
         """+1 where a face shows its front towards model +z, −1 where flipped."""
-        m = self.faces_matrix
-        det = m[:, 0, 0] * m[:, 1, 1] - m[:, 0, 1] * m[:, 1, 0]
-        return _ro(np.sign(det).astype(np.int8))
+        return _ro(_orientation(self.faces_matrix))
 
     @cached_property
     def vertices_folded(self) -> np.ndarray:
