@@ -242,7 +242,7 @@ class Level0Sim:
             "attribution": {"vertices": [], "edges": [], "faces": [], "message": ""},
             "moving_faces": []
             if out is None or out.moving is None
-            else np.flatnonzero(out.moving).tolist(),
+            else out.moving.nonzero()[0].tolist(),
             "time_ms": (time.perf_counter() - t0) * 1e3,
             "stop": stop,
         }

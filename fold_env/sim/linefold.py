@@ -176,7 +176,7 @@ def reflect_moving(state: FoldState, moving: np.ndarray, n: np.ndarray, d: float
 
     Only the moved faces' vertices are refolded; the others keep their positions.
     """
-    mats, trans, vf = _reflected(state, np.flatnonzero(moving), n, d)
+    mats, trans, vf = _reflected(state, moving.nonzero()[0], n, d)
     return _moved_state(state, mats, trans, vf)
 
 
@@ -256,7 +256,7 @@ def fold_along_line(
     moving, hinges, on_line = selected
     ef = cp.edges_faces
 
-    mats, trans, vf = _reflected(state, np.flatnonzero(moving), n, d)
+    mats, trans, vf = _reflected(state, moving.nonzero()[0], n, d)
     if incremental:
         fast = _incremental_fold(
             state, mats, trans, vf, n, sides, moving, hinges, on_line, moving_side, towards, verify
@@ -460,7 +460,7 @@ def _select_moving(
     else:
         raise ValueError(f"unknown scope {scope!r}")
     # A crossed face that would have to move means the CP has no crease there.
-    crossed = np.flatnonzero((side == 0) & flap_mask if scope == "flap" else side == 0)
+    crossed = ((side == 0) & flap_mask if scope == "flap" else side == 0).nonzero()[0]
     if len(crossed):
         return LineFoldOutcome(
             False,
@@ -470,14 +470,14 @@ def _select_moving(
                 message=f"the fold line crosses {len(crossed)} face(s) where the pattern has no crease",
             ),
         )
-    if not moving.any():
+    if not np.count_nonzero(moving):
         return LineFoldOutcome(
             False, Reason.NOTHING_MOVES, attribution=Attribution(message="no paper on that side")
         )
 
     # No tearing: edges between M and the rest lie on L.
     cut = geo.both & (moving.take(geo.ef0) != moving.take(geo.ef1))
-    if (cut > on_line).any():  # cut and not on L (booleans)
+    if np.count_nonzero(cut > on_line):  # cut and not on L (booleans)
         torn = np.flatnonzero(cut & ~on_line)
         return LineFoldOutcome(
             False,
@@ -487,7 +487,7 @@ def _select_moving(
                 message="moving paper is joined to fixed paper off the fold line",
             ),
         )
-    hinges = np.flatnonzero(cut)
+    hinges = cut.nonzero()[0]
     if len(hinges) == 0:
         return LineFoldOutcome(
             False,
@@ -686,6 +686,10 @@ def _overlaps_flap(
 
 
 # ----------------------------------------------------------------------------- incremental
+# The simple fold's cost is numpy's per-call overhead, not arithmetic (tens of faces), so
+# the hot path below prefers the cheapest spelling of each call: ``m.nonzero()[0]`` for
+# ``np.flatnonzero(m)`` of a 1-D array and ``np.count_nonzero(m)`` for ``m.any()`` (same
+# results; the wrapped forms cost several times more per call in numpy 2).
 #: Lengths (relative to the CP's scale) that the incremental fold treats as clear-cut: an
 #: overlap (of two faces, or of two collinear edges) at most ``_TOUCH`` is a touch, one at
 #: least ``_CLEAR`` is real; anything in between, or a vertex closer than ``_CLEAR`` to the
@@ -819,18 +823,18 @@ def _incremental_fold(
     side, s = sides
     touch, clear = _TOUCH * cp.scale, _CLEAR * cp.scale
     a_s = np.abs(s)
-    if ((a_s < clear) & (a_s > 0)).any():
+    if np.count_nonzero((a_s < clear) & (a_s > 0)):
         return "a vertex lies a hair off the fold line"
     n_f = cp.n_faces
 
     # -- new pairs: moved faces against the fixed faces off the moving side
     poly = vf.T.take(geo.fv_t, axis=1)  # (2, K, F) corners, face-minor: numpy's inner
     lo, hi = poly.min(axis=1), poly.max(axis=1)  # loops then run over faces or pairs
-    mov = np.flatnonzero(moving)
-    fix = np.flatnonzero(~moving & (side != moving_side))
+    mov = moving.nonzero()[0]
+    fix = (~moving & (side != moving_side)).nonzero()[0]
     box = np.minimum(hi.take(mov, axis=1)[:, :, None], hi.take(fix, axis=1)[:, None])
     box -= np.maximum(lo.take(mov, axis=1)[:, :, None], lo.take(fix, axis=1)[:, None])
-    ci, cj = np.nonzero((box > touch).all(axis=0))
+    ci, cj = ((box[0] > touch) & (box[1] > touch)).nonzero()
     fa, fb = mov.take(ci), fix.take(cj)
     if len(fa):
         # Separating axes: every side normal of both faces (folded: rotated or mirrored).
@@ -851,7 +855,7 @@ def _incremental_fold(
         ov = ov.min(axis=0)
         depth, depth_back = ov[: len(fa)], ov[len(fa) :]
         depth = np.where(depth > touch, np.minimum(depth, depth_back), depth)
-        if ((depth > touch) & (depth < clear)).any():
+        if np.count_nonzero((depth > touch) & (depth < clear)):
             return "two faces overlap by a sliver"
         hit = depth >= clear
         fa, fb = fa[hit], fb[hit]
@@ -866,10 +870,10 @@ def _incremental_fold(
         old_a = state.above[keep]
         keys = np.concatenate([(old_p[:, 0] * n_f + old_p[:, 1])[keep], new_keys])
         vals = np.concatenate([np.where(mi[keep], -old_a, old_a).astype(np.int8), new_above])
-        order = np.argsort(keys, kind="stable")
+        order = keys.argsort(kind="stable")
         keys, vals = keys.take(order), vals.take(order)
     else:
-        order = np.argsort(new_keys, kind="stable")
+        order = new_keys.argsort(kind="stable")
         keys, vals = new_keys.take(order), new_above.take(order)
 
     # -- hinge crease angles (step 5): the moving face lies above the fixed one iff M
@@ -971,7 +975,7 @@ def _hinge_violations(
     spans every crease on L it overlaps (taco-tortilla, or tortilla-tortilla with C = D).
     """
     ef = cp.edges_faces
-    el = np.flatnonzero(geo.interior & on_line)
+    el = (geo.interior & on_line).nonzero()[0]
     t = vf[:, 0] * -float(n[1]) + vf[:, 1] * float(n[0])  # position along L
     tu, tv = t.take(geo.ev0.take(el)), t.take(geo.ev1.take(el))
     t0, t1 = np.minimum(tu, tv), np.maximum(tu, tv)
@@ -981,17 +985,17 @@ def _hinge_violations(
     # hinge x crease on L: each pair once (a hinge with a later edge, or with a non-hinge)
     ov = np.minimum.outer(t1.take(hp), t1) - np.maximum.outer(t0.take(hp), t0)
     ov[(el[None] <= hinges[:, None]) & is_h[None]] = -np.inf
-    if ((ov > touch) & (ov < clear)).any():
+    if np.count_nonzero((ov > touch) & (ov < clear)):
         return "two creases on the fold line overlap by a sliver"
-    xh, y = np.nonzero(ov >= clear)
-    crossed = np.flatnonzero(side == 0)
+    xh, y = (ov >= clear).nonzero()
+    crossed = (side == 0).nonzero()[0]
     if len(xh) == 0 and len(crossed) == 0:
         return ()  # no crease or face for a hinge to run into
     x = hp.take(xh)
     new_side = np.where(moving, -moving_side, side)
     fa, fb = ef[el, 0], ef[el, 1]
     sa, sb = new_side.take(fa), new_side.take(fb)
-    if (sa == 0).any() or (sb == 0).any():
+    if np.count_nonzero(sa == 0) or np.count_nonzero(sb == 0):
         return "a face with a side on the fold line is crossed by it"
     taco = sa == sb
     rows: list[tuple[int, np.ndarray, np.ndarray]] = []  # (kind, faces (m, 4), edges (m, 2))

@@ -246,7 +246,7 @@ class FoldState:
         if i == j:
             return 0
         a, b, sign = (i, j, 1) if i < j else (j, i, -1)
-        hit = np.flatnonzero((self.pairs[:, 0] == a) & (self.pairs[:, 1] == b))
+        hit = ((self.pairs[:, 0] == a) & (self.pairs[:, 1] == b)).nonzero()[0]
         return int(self.above[hit[0]]) * sign if len(hit) else 0
 
     def face_orders(self) -> list[list[int]]:
