@@ -839,17 +839,17 @@ def _incremental_fold(
     if len(fa):
         # Separating axes: every side normal of both faces (folded: rotated or mirrored).
         m = mats.reshape(n_f, 4).T  # rows a00, a01, a10, a11
-        ax = m[0] * geo.nx + m[1] * geo.ny  # (K, F)
-        ay = m[2] * geo.nx + m[3] * geo.ny
-        px, py = poly[0], poly[1]
-        own = ax[:, None] * px[None] + ay[:, None] * py[None]  # (K axes, K corners, F)
+        # (2, K, F): x = a00 nx + a01 ny and y = a10 nx + a11 ny of every side normal
+        axy = m[0::2, None] * geo.nx + m[1::2, None] * geo.ny
+        own = axy[0][:, None] * poly[0][None] + axy[1][:, None] * poly[1][None]  # (K, K, F)
         own_lo, own_hi = own.min(axis=1), own.max(axis=1)
         # Least overlap of the projections of faces x and y on x's axes, per pair: the
         # moved faces' axes (first half) and the fixed faces' (second half) in one pass.
         # take() keeps the pair axis innermost in memory (``a[:, idx]`` would not).
         x, y = np.concatenate([fa, fb]), np.concatenate([fb, fa])
-        other = ax.take(x, axis=1)[:, None] * px.take(y, axis=1)[None]
-        other += ay.take(x, axis=1)[:, None] * py.take(y, axis=1)[None]
+        a, c = axy.take(x, axis=2), poly.take(y, axis=2)  # x's axes, y's corners
+        other = a[0][:, None] * c[0][None]
+        other += a[1][:, None] * c[1][None]
         ov = np.minimum(own_hi.take(x, axis=1), other.max(axis=1))
         ov -= np.maximum(own_lo.take(x, axis=1), other.min(axis=1))
         ov = ov.min(axis=0)
@@ -859,8 +859,9 @@ def _incremental_fold(
             return "two faces overlap by a sliver"
         hit = depth >= clear
         fa, fb = fa[hit], fb[hit]
-    new_keys = np.minimum(fa, fb) * n_f + np.maximum(fa, fb)
-    new_above = np.where(moving.take(np.minimum(fa, fb)), towards, -towards).astype(np.int8)
+    first = np.minimum(fa, fb)
+    new_keys = first * n_f + np.maximum(fa, fb)
+    new_above = np.where(moving.take(first), np.int8(towards), np.int8(-towards))
 
     # -- kept pairs: the fixed part's as they were, M's turned over
     old_p = state.pairs
@@ -979,7 +980,7 @@ def _hinge_violations(
     t = vf[:, 0] * -float(n[1]) + vf[:, 1] * float(n[0])  # position along L
     tu, tv = t.take(geo.ev0.take(el)), t.take(geo.ev1.take(el))
     t0, t1 = np.minimum(tu, tv), np.maximum(tu, tv)
-    hp = np.searchsorted(el, hinges)  # hinges lie on L: their rows in el
+    hp = el.searchsorted(hinges)  # hinges lie on L: their rows in el
     is_h = np.zeros(len(el), dtype=bool)
     is_h[hp] = True
     # hinge x crease on L: each pair once (a hinge with a later edge, or with a non-hinge)
