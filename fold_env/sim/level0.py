@@ -147,7 +147,7 @@ class Level0Sim:
             )
         u, v = edges_vertices[e]
         vf = state.vertices_folded
-        n, d = line_through(vf[u], vf[v])
+        n, d = line_through(vf[u].tolist(), vf[v].tolist())  # plain floats: cheaper to read
         # The side is the CP's: the paper left (or right) of u -> v moves; it lies on
         # whichever side of L its face is now.
         seed = edges_faces[e][0 if act.side is Side.LEFT else 1]

@@ -980,6 +980,18 @@ def _hinge_violations(
     t = vf[:, 0] * -float(n[1]) + vf[:, 1] * float(n[0])  # position along L
     tu, tv = t.take(geo.ev0.take(el)), t.take(geo.ev1.take(el))
     t0, t1 = np.minimum(tu, tv), np.maximum(tu, tv)
+    crossed = (side == 0).nonzero()[0]
+    if len(crossed) == 0:
+        # The common case first, in a few calls: no two creases on L overlap by more than
+        # a touch, so no hinge has anything to run into. A sweep over the intervals sorted
+        # by start: the largest overlap of interval j with an earlier one is
+        # min(running max of the earlier ends, its end) - its start, which is the largest
+        # of the very differences ``ov`` takes below (the subtraction is monotone).
+        order = t0.argsort()
+        start, end = t0.take(order), t1.take(order)
+        reach = np.minimum(np.maximum.accumulate(end[:-1]), end[1:])
+        if not np.count_nonzero(reach - start[1:] > touch):
+            return ()
     hp = el.searchsorted(hinges)  # hinges lie on L: their rows in el
     is_h = np.zeros(len(el), dtype=bool)
     is_h[hp] = True
@@ -989,7 +1001,6 @@ def _hinge_violations(
     if np.count_nonzero((ov > touch) & (ov < clear)):
         return "two creases on the fold line overlap by a sliver"
     xh, y = (ov >= clear).nonzero()
-    crossed = (side == 0).nonzero()[0]
     if len(xh) == 0 and len(crossed) == 0:
         return ()  # no crease or face for a hinge to run into
     x = hp.take(xh)
