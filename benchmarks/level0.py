@@ -212,8 +212,12 @@ def main(argv: list[str] | None = None) -> int:
             "overlaps between moved and fixed faces, by a separating-axis test, and only the "
             "hinge creases' constraints; see linefold._incremental_fold); the 'full rebuild' "
             "column is the same step with the whole layer problem rebuilt "
-            "(Level0Sim(incremental=False)), timed interleaved in the same run. Collapse and "
-            "reverse folds still rebuild and solve the layer problem. The machine is shared "
+            "(Level0Sim(incremental=False)), timed interleaved in the same run. At these sizes "
+            "a simple fold's cost is numpy's per-call overhead, not arithmetic, so the fast "
+            "path keeps the number of calls down (the new state is built once from plain "
+            "arrays; bit-identical to the reference, tests/sim/test_step_replay.py). Collapse "
+            "and reverse folds still rebuild and solve the layer problem (most of a collapse "
+            "is build_layer_problem). The machine is shared "
             "(2 cores, other jobs running): medians of interleaved runs, noisy by tens of "
             "percent between runs.",
         )

@@ -834,11 +834,12 @@ def _incremental_fold(
     fix = (~moving & (side != moving_side)).nonzero()[0]
     box = np.minimum(hi.take(mov, axis=1)[:, :, None], hi.take(fix, axis=1)[:, None])
     box -= np.maximum(lo.take(mov, axis=1)[:, :, None], lo.take(fix, axis=1)[:, None])
-    ci, cj = ((box[0] > touch) & (box[1] > touch)).nonzero()
+    # (a 1-D nonzero and a divmod cost less than the 2-D nonzero; same row-major order)
+    ci, cj = np.divmod(((box[0] > touch) & (box[1] > touch)).ravel().nonzero()[0], len(fix))
     fa, fb = mov.take(ci), fix.take(cj)
     if len(fa):
         # Separating axes: every side normal of both faces (folded: rotated or mirrored).
-        m = mats.reshape(n_f, 4).T  # rows a00, a01, a10, a11
+        m = np.ascontiguousarray(mats.reshape(n_f, 4).T)  # rows a00, a01, a10, a11
         # (2, K, F): x = a00 nx + a01 ny and y = a10 nx + a11 ny of every side normal
         axy = m[0::2, None] * geo.nx + m[1::2, None] * geo.ny
         own = axy[0][:, None] * poly[0][None] + axy[1][:, None] * poly[1][None]  # (K, K, F)
@@ -861,7 +862,7 @@ def _incremental_fold(
         fa, fb = fa[hit], fb[hit]
     first = np.minimum(fa, fb)
     new_keys = first * n_f + np.maximum(fa, fb)
-    new_above = np.where(moving.take(first), np.int8(towards), np.int8(-towards))
+    new_above = np.where(moving.take(first), towards, -towards).astype(np.int8)
 
     # -- kept pairs: the fixed part's as they were, M's turned over
     old_p = state.pairs
@@ -884,9 +885,9 @@ def _incremental_fold(
     h_fix = np.where(moving.take(h_a), geo.ef1.take(hinges), h_a)
     orient = _orientation(mats)
     alpha = state.alpha.copy()
-    alpha[hinges] = np.where(
-        was_folded, 0.0, np.where(towards * orient.take(h_fix) > 0, 180.0, -180.0)
-    )
+    turned = orient.take(h_fix) * (180.0 * towards)  # ±180 exactly: orientations are ±1
+    turned[was_folded] = 0.0
+    alpha[hinges] = turned
 
     if verify:
         bad = _hinge_violations(
