@@ -84,10 +84,8 @@ def _place_vertices(cp: CreasePattern, mats: np.ndarray, trans: np.ndarray) -> n
     n_f = len(mats)
     m = mats.reshape(n_f, 4).T.take(first, axis=1)  # (4, V): a00, a01, a10, a11
     t = trans.T.take(first, axis=1)  # (2, V)
-    x, y = xy[0], xy[1]
-    out = np.empty((len(x), 2))
-    out[:, 0] = m[0] * x + m[1] * y + t[0]
-    out[:, 1] = m[2] * x + m[3] * y + t[1]
+    # both coordinates at once: row k is a_k0 x + a_k1 y + t_k, in that order
+    out = np.ascontiguousarray((m[0::2] * xy[0] + m[1::2] * xy[1] + t).T)
     unplaced = _UNPLACED.get(cp)
     if unplaced is not None:
         out[unplaced] = 0.0
