@@ -132,6 +132,7 @@ def main(argv: list[str] | None = None) -> int:
         f"| crane CP, flat, fold along the diagonal | {crane.n_faces} | `valley` | {ms:.3f} "
         f"| {ref:.3f} |"
     )
+    crane_ms = ms
     g10 = grid_with_diagonals(10)
     eg = edge_on(g10, (0.5, 0), (0.5, 1))
     ms, ref = time_both(g10, FoldState.initial(g10), f"valley e{eg} left all 180", args.repeat)
@@ -207,7 +208,8 @@ def main(argv: list[str] | None = None) -> int:
             text,
             command="python benchmarks/level0.py --write",
             notes="Targets (Level-0 issue): a simple fold on a crane-size flat state <= 0.2 ms "
-            "median; a verified compound fold <= 2 ms. Simple folds (valley, mountain, "
+            f"median ({'met' if crane_ms <= 0.2 else 'not met'} in this run: {crane_ms:.3f} "
+            "ms); a verified compound fold <= 2 ms. Simple folds (valley, mountain, "
             "precrease, unfold) now maintain the layer order incrementally (only the new "
             "overlaps between moved and fixed faces, by a separating-axis test, and only the "
             "hinge creases' constraints; see linefold._incremental_fold); the 'full rebuild' "
