@@ -1043,22 +1043,33 @@ def _hinge_violations(
         rows.append((TACO_TORTILLA, f4[taco[h]], e2[taco[h]]))
         rows.append((TORTILLA_TORTILLA, f4[~taco[h]], e2[~taco[h]]))
 
+    live = [(kind, f4, e2) for kind, f4, e2 in rows if len(f4)]
+    if not live:
+        return ()
     tab = constraint_tables()
     n_f = cp.n_faces
+    # Every literal of every constraint looked up in one batch (literal-major per family):
+    # one searchsorted instead of one per literal.
+    xs, ys = [], []
+    for kind, f4, _ in live:
+        xs.append(f4.take([p for p, _ in LITERALS[kind]], axis=1).T.ravel())
+        ys.append(f4.take([q for _, q in LITERALS[kind]], axis=1).T.ravel())
+    orders = _order_lookup(keys, vals, n_f, np.concatenate(xs), np.concatenate(ys))
+    if np.count_nonzero(orders == 0):
+        return "a hinge constraint names faces that do not overlap"
     first_kind = len(KINDS)
     bad_faces: set[int] = set()
     bad_edges: set[int] = set()
-    for kind, f4, e2 in rows:
-        if len(f4) == 0:
-            continue
-        code = np.full(len(f4), tab.base[kind], dtype=np.int64)
-        for k, (px, py) in enumerate(LITERALS[kind]):
-            o = _order_lookup(keys, vals, n_f, f4[:, px], f4[:, py])
-            if (o == 0).any():
-                return "a hinge constraint names faces that do not overlap"
-            code += np.where(o > 0, 1, 2) * int(tab.pow3[k])
+    at = 0
+    for kind, f4, e2 in live:
+        n_lit = len(LITERALS[kind])
+        o = orders[at : at + n_lit * len(f4)].reshape(n_lit, len(f4))
+        at += n_lit * len(f4)
+        # base-3 digit per literal: 1 where x is above y, 2 below (exact integers)
+        pow3 = np.asarray(tab.pow3[:n_lit], dtype=np.int64)
+        code = tab.base[kind] + (np.where(o > 0, 1, 2) * pow3[:, None]).sum(axis=0)
         bad = tab.conflict[code]
-        if bad.any():
+        if np.count_nonzero(bad):
             n_named = 3 if kind == TACO_TORTILLA else 4
             bad_faces.update(int(f) for f in f4[bad][:, :n_named].ravel())
             bad_edges.update(int(e) for e in e2[bad].ravel() if e >= 0)
