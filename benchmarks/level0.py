@@ -132,6 +132,7 @@ def main(argv: list[str] | None = None) -> int:
         f"| crane CP, flat, fold along the diagonal | {crane.n_faces} | `valley` | {ms:.3f} "
         f"| {ref:.3f} |"
     )
+    crane_ms = ms
     g10 = grid_with_diagonals(10)
     eg = edge_on(g10, (0.5, 0), (0.5, 1))
     ms, ref = time_both(g10, FoldState.initial(g10), f"valley e{eg} left all 180", args.repeat)
@@ -207,13 +208,18 @@ def main(argv: list[str] | None = None) -> int:
             text,
             command="python benchmarks/level0.py --write",
             notes="Targets (Level-0 issue): a simple fold on a crane-size flat state <= 0.2 ms "
-            "median; a verified compound fold <= 2 ms. Simple folds (valley, mountain, "
+            f"median ({'met' if crane_ms <= 0.2 else 'not met'} in this run: {crane_ms:.3f} "
+            "ms); a verified compound fold <= 2 ms. Simple folds (valley, mountain, "
             "precrease, unfold) now maintain the layer order incrementally (only the new "
             "overlaps between moved and fixed faces, by a separating-axis test, and only the "
             "hinge creases' constraints; see linefold._incremental_fold); the 'full rebuild' "
             "column is the same step with the whole layer problem rebuilt "
-            "(Level0Sim(incremental=False)), timed interleaved in the same run. Collapse and "
-            "reverse folds still rebuild and solve the layer problem. The machine is shared "
+            "(Level0Sim(incremental=False)), timed interleaved in the same run. At these sizes "
+            "a simple fold's cost is numpy's per-call overhead, not arithmetic, so the fast "
+            "path keeps the number of calls down (the new state is built once from plain "
+            "arrays; bit-identical to the reference, tests/sim/test_step_replay.py). Collapse "
+            "and reverse folds still rebuild and solve the layer problem (most of a collapse "
+            "is build_layer_problem). The machine is shared "
             "(2 cores, other jobs running): medians of interleaved runs, noisy by tens of "
             "percent between runs.",
         )

@@ -31,6 +31,7 @@ one, only its open fold, its unfold, stop, turn_over and rotate are allowed (els
 from __future__ import annotations
 
 import time
+import weakref
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -169,16 +170,17 @@ class Level0Sim:
         slot says): ``(outcome, n, d, moving_side, towards)``, or ``(reason,
         attribution)``. A reverse fold's outcome state already counts the step."""
         e = int(act.edge)  # type: ignore[arg-type]
-        if cp.edges_is_boundary[e] or cp.edges_assignment[e] == "B":
+        outline, edges_vertices, edges_faces = _edge_lists(cp)
+        if outline[e]:
             return Reason.EDGE_NOT_CREASE, Attribution(
                 edges=(e,), message="the seed edge is the paper's outline"
             )
-        u, v = cp.edges_vertices[e]
+        u, v = edges_vertices[e]
         vf = state.vertices_folded
-        n, d = line_through(vf[u], vf[v])
+        n, d = line_through(vf[u].tolist(), vf[v].tolist())  # plain floats: cheaper to read
         # The side is the CP's: the paper left (or right) of u -> v moves; it lies on
         # whichever side of L its face is now.
-        seed = int(cp.edges_faces[e, 0 if act.side is Side.LEFT else 1])
+        seed = edges_faces[e][0 if act.side is Side.LEFT else 1]
         sides = side_of_faces(state, n, d)
         moving_side = int(sides[0][seed])
         viewer = -1 if state.flipped else 1
@@ -208,7 +210,7 @@ class Level0Sim:
                 )
             # Both faces of a folded edge lie on one side: unfolding moves the seed's flap
             # back the way it came.
-            other = int(cp.edges_faces[e, 1 if act.side is Side.LEFT else 0])
+            other = edges_faces[e][1 if act.side is Side.LEFT else 0]
             towards = 1 if state.order_of(seed, other) > 0 else -1
             scope = "flap"
         else:
@@ -343,10 +345,11 @@ class Level0Sim:
         else:
             mask = np.ones(nxt.cp.n_edges, dtype=bool)
         info = {
-            "attribution": Attribution().to_dict(),
+            # Attribution().to_dict(), written out (a fresh dict: callers may keep it)
+            "attribution": {"vertices": [], "edges": [], "faces": [], "message": ""},
             "moving_faces": []
             if out is None or out.moving is None
-            else np.flatnonzero(out.moving).tolist(),
+            else out.moving.nonzero()[0].tolist(),
             "time_ms": (time.perf_counter() - t0) * 1e3,
             "stop": stop,
         }
@@ -522,6 +525,13 @@ def _next_state(
     return out.state.evolve(t=state.t + 1)
 
 
+#: Parsed text actions by (text, n_edges): agents repeat the same few thousand strings,
+#: and a FoldAction is immutable. Only successful parses are kept (an error is raised
+#: afresh, with its message); cleared when full.
+_PARSED: dict[tuple[str, int], FoldAction] = {}
+_PARSED_MAX = 1 << 14
+
+
 def _as_action(action: Any, n_edges: int) -> FoldAction:
     if isinstance(action, FoldAction):
         if action.edge is not None and not 0 <= action.edge < n_edges:
@@ -530,11 +540,36 @@ def _as_action(action: Any, n_edges: int) -> FoldAction:
     if isinstance(action, dict):
         return FoldAction.from_dict(action, n_edges=n_edges)
     if isinstance(action, str):
+        got = _PARSED.get((action, n_edges))
+        if got is not None:
+            return got
         text = action.strip()
         if text.startswith("{"):
-            return FoldAction.from_json(text, n_edges=n_edges)
-        return FoldAction.from_text(text, n_edges=n_edges)
+            got = FoldAction.from_json(text, n_edges=n_edges)
+        else:
+            got = FoldAction.from_text(text, n_edges=n_edges)
+        if len(_PARSED) >= _PARSED_MAX:
+            _PARSED.clear()
+        _PARSED[(action, n_edges)] = got
+        return got
     return FoldAction.from_vector(action, n_edges=n_edges)
+
+
+#: Per CP: the seed-edge facts a token fold reads, as Python lists (indexing a numpy
+#: array one element at a time costs more than the list lookup): whether each edge is
+#: the outline, its ends and its [left, right] faces.
+_EDGE_LISTS: weakref.WeakKeyDictionary[
+    CreasePattern, tuple[list[bool], list[list[int]], list[list[int]]]
+] = weakref.WeakKeyDictionary()
+
+
+def _edge_lists(cp: CreasePattern) -> tuple[list[bool], list[list[int]], list[list[int]]]:
+    got = _EDGE_LISTS.get(cp)
+    if got is None:
+        outline = (cp.edges_is_boundary | (cp.edges_assignment == "B")).tolist()
+        got = (outline, cp.edges_vertices.tolist(), cp.edges_faces.tolist())
+        _EDGE_LISTS[cp] = got
+    return got
 
 
 def _paper_face_at(cp: CreasePattern, point: np.ndarray) -> int | None:

@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import math
 import weakref
-from collections import deque
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -40,11 +39,21 @@ from .constraints import (
     TACO_TACO,
     TACO_TORTILLA,
     TORTILLA_TORTILLA,
+    _components,
     constraint_tables,
 )
 from .flat import FlatGeometry
 from .reasons import Attribution, Reason
-from .state import FoldState, _layers_checked, _mark_layers_checked, _share_vertices_folded
+from .state import (
+    FoldState,
+    _layers_checked,
+    _mark_layers_checked,
+    _orientation,
+    _place_vertices,
+    _raw_state,
+    _ro,
+    _share_vertices_folded,
+)
 
 __all__ = [
     "LineFoldOutcome",
@@ -167,13 +176,35 @@ def reflect_moving(state: FoldState, moving: np.ndarray, n: np.ndarray, d: float
 
     Only the moved faces' vertices are refolded; the others keep their positions.
     """
+    mats, trans, vf = _reflected(state, moving.nonzero()[0], n, d)
+    return _moved_state(state, mats, trans, vf)
+
+
+def _reflected(
+    state: FoldState, mov: np.ndarray, n: np.ndarray, d: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``faces_matrix``, ``faces_translation`` and ``vertices_folded`` of ``state`` with
+    the faces ``mov`` (indices) reflected across n·x = d, as plain arrays (the simple
+    fold builds its one new state from them at the end)."""
     r, t = _reflect(n, d)
     mats = state.faces_matrix.copy()
     trans = state.faces_translation.copy()
-    mats[moving] = r @ mats[moving]
-    trans[moving] = trans[moving] @ r.T + t
+    mats[mov] = r @ mats[mov]
+    trans[mov] = trans[mov] @ r.T + t
+    # the same bits as FoldState.vertices_folded of the moved state (see _place_vertices)
+    vf = _place_vertices(state.cp, mats, trans) if len(mov) else state.vertices_folded
+    return mats, trans, vf
+
+
+def _moved_state(
+    state: FoldState, mats: np.ndarray, trans: np.ndarray, vf: np.ndarray
+) -> FoldState:
+    """``state.evolve(faces_matrix=mats, faces_translation=trans)`` with its vertices."""
     moved = state.evolve(faces_matrix=mats, faces_translation=trans)
-    _share_vertices_folded(moved, state, moving)
+    if vf is state.vertices_folded:
+        moved.__dict__["vertices_folded"] = vf
+    else:
+        moved.__dict__["vertices_folded"] = _ro(vf)
     return moved
 
 
@@ -204,13 +235,11 @@ def fold_along_line(
     (the reference the property tests compare with). ``sides``: :func:`side_of_faces` of
     this line on ``state``, if the caller has it already.
     """
-    from .layers import build_layer_problem, check_orders
-
     cp = state.cp
     n = np.asarray(n, dtype=float)
     if sides is None:
         sides = side_of_faces(state, n, d)
-    selected = select_moving(
+    selected = _select_moving(
         state,
         n,
         d,
@@ -219,21 +248,25 @@ def fold_along_line(
         seed_face=seed_face,
         flap_mask=flap_mask,
         towards=towards,
+        in_the_way=True,
         sides=sides,
     )
     if isinstance(selected, LineFoldOutcome):
         return selected
-    moving, hinges = selected
+    moving, hinges, on_line = selected
     ef = cp.edges_faces
 
-    moved = reflect_moving(state, moving, n, d)
+    mats, trans, vf = _reflected(state, moving.nonzero()[0], n, d)
     if incremental:
         fast = _incremental_fold(
-            state, moved, n, sides, moving, hinges, moving_side, towards, verify
+            state, mats, trans, vf, n, sides, moving, hinges, on_line, moving_side, towards, verify
         )
         if isinstance(fast, LineFoldOutcome):
             return fast
 
+    from .layers import build_layer_problem, check_orders
+
+    moved = _moved_state(state, mats, trans, vf)
     # Provisional crease labels: hinges become U (folded, sense decided by the stack) or F.
     was_folded = np.abs(state.alpha[hinges]) >= 180.0 - 1e-9
     assign = layer_assignment(state)
@@ -364,13 +397,44 @@ def select_moving(
     moving paper is joined to fixed paper off L, or nothing holds the moving part.
     ``sides``: :func:`side_of_faces` of this line, if the caller has it.
     """
-    cp = state.cp
     n = np.asarray(n, dtype=float)
-    side, s = side_of_faces(state, n, d) if sides is None else sides
-    on_line = _edges_on_line(cp, s)
+    got = _select_moving(
+        state,
+        n,
+        d,
+        moving_side=moving_side,
+        scope=scope,
+        seed_face=seed_face,
+        flap_mask=flap_mask,
+        towards=towards,
+        in_the_way=in_the_way,
+        sides=side_of_faces(state, n, d) if sides is None else sides,
+    )
+    return got if isinstance(got, LineFoldOutcome) else got[:2]
+
+
+def _select_moving(
+    state: FoldState,
+    n: np.ndarray,
+    d: float,
+    *,
+    moving_side: int,
+    scope: str,
+    seed_face: int | None,
+    flap_mask: np.ndarray | None,
+    towards: int,
+    in_the_way: bool,
+    sides: tuple[np.ndarray, np.ndarray],
+) -> LineFoldOutcome | tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`select_moving`, also returning the edges-on-L mask (the incremental fold
+    needs it again)."""
+    cp = state.cp
+    geo = _cp_geometry(cp)
+    side, s = sides
+    on_line = (s.take(geo.ev0) == 0) & (s.take(geo.ev1) == 0)
     candidates = side == moving_side
     if scope == "all":
-        moving = candidates.copy()
+        moving = candidates
     elif scope == "flap":
         if flap_mask is None:
             if seed_face is None or not candidates[seed_face]:
@@ -382,7 +446,7 @@ def select_moving(
                         message="the flap's seed face is not on the moving side",
                     ),
                 )
-            flap_mask = flap_region(
+            flap_mask = _flap_region(
                 state,
                 n,
                 d,
@@ -390,12 +454,13 @@ def select_moving(
                 moving_side=moving_side,
                 towards=towards,
                 in_the_way=in_the_way,
+                sides=sides,
             )
         moving = candidates & np.asarray(flap_mask, dtype=bool)
     else:
         raise ValueError(f"unknown scope {scope!r}")
     # A crossed face that would have to move means the CP has no crease there.
-    crossed = np.flatnonzero((side == 0) & (flap_mask if scope == "flap" else True))
+    crossed = ((side == 0) & flap_mask if scope == "flap" else side == 0).nonzero()[0]
     if len(crossed):
         return LineFoldOutcome(
             False,
@@ -405,16 +470,15 @@ def select_moving(
                 message=f"the fold line crosses {len(crossed)} face(s) where the pattern has no crease",
             ),
         )
-    if not moving.any():
+    if not np.count_nonzero(moving):
         return LineFoldOutcome(
             False, Reason.NOTHING_MOVES, attribution=Attribution(message="no paper on that side")
         )
 
     # No tearing: edges between M and the rest lie on L.
-    geo = _cp_geometry(cp)
     cut = geo.both & (moving.take(geo.ef0) != moving.take(geo.ef1))
-    torn = np.flatnonzero(cut & ~on_line)
-    if len(torn):
+    if np.count_nonzero(cut > on_line):  # cut and not on L (booleans)
+        torn = np.flatnonzero(cut & ~on_line)
         return LineFoldOutcome(
             False,
             Reason.TEAR,
@@ -423,7 +487,7 @@ def select_moving(
                 message="moving paper is joined to fixed paper off the fold line",
             ),
         )
-    hinges = np.flatnonzero(cut)
+    hinges = cut.nonzero()[0]
     if len(hinges) == 0:
         return LineFoldOutcome(
             False,
@@ -434,7 +498,7 @@ def select_moving(
                 message="nothing holds the moving part: it is the whole model (use turn_over)",
             ),
         )
-    return moving, hinges
+    return moving, hinges, on_line
 
 
 def layer_assignment(state: FoldState) -> np.ndarray:
@@ -465,30 +529,57 @@ def flap_region(
     must move too, with its own flap (skipped when ``in_the_way`` is False: a reverse
     fold's halves swing towards each other, not towards one side).
     """
-    cp = state.cp
-    side, s = side_of_faces(state, n, d)
-    allowed = side != -moving_side
-    ev = cp.edges_vertices
-    reach = np.maximum(s[ev[:, 0]] * moving_side, s[ev[:, 1]] * moving_side) > 0
-    ff, fe = cp.faces_faces, cp.faces_edges
+    n = np.asarray(n, dtype=float)
+    return _flap_region(
+        state,
+        n,
+        d,
+        seed,
+        moving_side=moving_side,
+        towards=towards,
+        in_the_way=in_the_way,
+        sides=side_of_faces(state, n, d),
+    )
 
-    def grow(start: int, mask: np.ndarray) -> None:
-        mask[start] = True
-        queue = deque([start])
-        while queue:
-            f = queue.popleft()
-            for e, g in zip(fe[f].tolist(), ff[f].tolist(), strict=True):
-                if g >= 0 and not mask[g] and allowed[g] and reach[e]:
-                    mask[g] = True
-                    queue.append(g)
+
+def _flap_region(
+    state: FoldState,
+    n: np.ndarray,
+    d: float,
+    seed: int,
+    *,
+    moving_side: int,
+    towards: int,
+    in_the_way: bool,
+    sides: tuple[np.ndarray, np.ndarray],
+) -> np.ndarray:
+    """:func:`flap_region` given :func:`side_of_faces` of the line."""
+    cp = state.cp
+    geo = _cp_geometry(cp)
+    side, s = sides
+    allowed = side != -moving_side
+    reach = np.maximum(s.take(geo.ev0) * moving_side, s.take(geo.ev1) * moving_side) > 0
+    # "Joined beyond L" links two allowed faces across an edge that reaches into the
+    # moving side; a flap grown from an allowed face is its connected component in that
+    # graph (the set a breadth-first search reaches, whatever its order).
+    link = geo.both & reach
+    link &= allowed.take(geo.ef0)
+    link &= allowed.take(geo.ef1)
+    comp = _components(cp.n_faces, geo.ef0[link], geo.ef1[link])
 
     flap = np.zeros(cp.n_faces, dtype=bool)
-    grow(seed, flap)
+    if allowed[seed]:
+        flap |= comp == comp[seed]
+    else:  # a seed off the moving side holds only what is joined to it there
+        flap[seed] = True
+        for e, g in zip(cp.faces_edges[seed].tolist(), cp.faces_faces[seed].tolist(), strict=True):
+            if g >= 0 and reach[e] and allowed[g]:
+                flap |= comp == comp[g]
     if len(state.pairs) == 0 or not in_the_way:
         return flap
     i, j = state.pairs[:, 0], state.pairs[:, 1]
     above = state.above.astype(int)
-    parts = _moving_parts(state, n, d, moving_side, side)
+    parts = _MovingParts(state, n, d, moving_side, side)
     while True:
         # j is in the way of moving i when it lies on i's swing side (above i for +z).
         cand = np.concatenate(
@@ -501,28 +592,37 @@ def flap_region(
         if not new:
             return flap
         for g in new:
-            if not flap[g]:
-                grow(g, flap)
+            if not flap[g]:  # g is allowed: its whole component joins
+                flap |= comp == comp[g]
 
 
-def _moving_parts(
-    state: FoldState, n: np.ndarray, d: float, moving_side: int, side: np.ndarray
-) -> list[np.ndarray | None]:
+class _MovingParts:
     """Folded polygon (corner array) of each face's part on the moving side (None if it
-    has none)."""
-    cp = state.cp
-    vf = state.vertices_folded
-    tol = ON_LINE_RTOL * cp.scale
-    parts: list[np.ndarray | None] = []
-    for f, cyc in enumerate(cp.faces_vertices):
-        if side[f] == -moving_side:
-            parts.append(None)
-            continue
-        poly = vf[list(cyc)]
-        parts.append(
-            poly if side[f] == moving_side else clip_half_plane(poly, n, d, moving_side, tol)
-        )
-    return parts
+    has none), computed on first use: the "paper in the way" closure looks at a few
+    faces only."""
+
+    def __init__(
+        self, state: FoldState, n: np.ndarray, d: float, moving_side: int, side: np.ndarray
+    ) -> None:
+        self.state, self.n, self.d, self.moving_side, self.side = state, n, d, moving_side, side
+        self.tol = ON_LINE_RTOL * state.cp.scale
+        self.got: dict[int, np.ndarray | None] = {}
+
+    def __getitem__(self, f: int) -> np.ndarray | None:
+        if f in self.got:
+            return self.got[f]
+        side_f = self.side[f]
+        if side_f == -self.moving_side:
+            part = None
+        else:
+            poly = self.state.vertices_folded[list(self.state.cp.faces_vertices[f])]
+            part = (
+                poly
+                if side_f == self.moving_side
+                else clip_half_plane(poly, self.n, self.d, self.moving_side, self.tol)
+            )
+        self.got[f] = part
+        return part
 
 
 def clip_half_plane(
@@ -567,7 +667,7 @@ def convex_overlap(p: np.ndarray, q: np.ndarray) -> float:
 
 
 def _overlaps_flap(
-    parts: list[np.ndarray | None],
+    parts: _MovingParts | list[np.ndarray | None],
     g: int,
     flap: np.ndarray,
     state: FoldState,
@@ -586,6 +686,10 @@ def _overlaps_flap(
 
 
 # ----------------------------------------------------------------------------- incremental
+# The simple fold's cost is numpy's per-call overhead, not arithmetic (tens of faces), so
+# the hot path below prefers the cheapest spelling of each call: ``m.nonzero()[0]`` for
+# ``np.flatnonzero(m)`` of a 1-D array and ``np.count_nonzero(m)`` for ``m.any()`` (same
+# results; the wrapped forms cost several times more per call in numpy 2).
 #: Lengths (relative to the CP's scale) that the incremental fold treats as clear-cut: an
 #: overlap (of two faces, or of two collinear edges) at most ``_TOUCH`` is a touch, one at
 #: least ``_CLEAR`` is real; anything in between, or a vertex closer than ``_CLEAR`` to the
@@ -665,11 +769,14 @@ def _cp_geometry(cp: CreasePattern) -> _CPGeometry:
 
 def _incremental_fold(
     state: FoldState,
-    moved: FoldState,
+    mats: np.ndarray,
+    trans: np.ndarray,
+    vf: np.ndarray,
     n: np.ndarray,
     sides: tuple[np.ndarray, np.ndarray],
     moving: np.ndarray,
     hinges: np.ndarray,
+    on_line: np.ndarray,
     moving_side: int,
     towards: int,
     verify: bool,
@@ -705,6 +812,10 @@ def _incremental_fold(
     """
     if not _layers_checked(state):
         return "the state's layers are not known to be checked"
+    # ``mats``, ``trans``, ``vf``: the moved faces' transforms and the vertices
+    # (:func:`_reflected`); ``on_line``: the edges on L. The new state is built once, at
+    # the end, from plain arrays: building intermediate states costs more than the
+    # arithmetic at these sizes.
     cp = state.cp
     geo = _cp_geometry(cp)
     if not geo.convex:
@@ -712,48 +823,46 @@ def _incremental_fold(
     side, s = sides
     touch, clear = _TOUCH * cp.scale, _CLEAR * cp.scale
     a_s = np.abs(s)
-    if ((a_s < clear) & (a_s > 0)).any():
+    if np.count_nonzero((a_s < clear) & (a_s > 0)):
         return "a vertex lies a hair off the fold line"
     n_f = cp.n_faces
 
     # -- new pairs: moved faces against the fixed faces off the moving side
-    vf = moved.vertices_folded
     poly = vf.T.take(geo.fv_t, axis=1)  # (2, K, F) corners, face-minor: numpy's inner
     lo, hi = poly.min(axis=1), poly.max(axis=1)  # loops then run over faces or pairs
-    mov = np.flatnonzero(moving)
-    fix = np.flatnonzero(~moving & (side != moving_side))
+    mov = moving.nonzero()[0]
+    fix = (~moving & (side != moving_side)).nonzero()[0]
     box = np.minimum(hi.take(mov, axis=1)[:, :, None], hi.take(fix, axis=1)[:, None])
     box -= np.maximum(lo.take(mov, axis=1)[:, :, None], lo.take(fix, axis=1)[:, None])
-    ci, cj = np.nonzero((box > touch).all(axis=0))
+    # (a 1-D nonzero and a divmod cost less than the 2-D nonzero; same row-major order)
+    ci, cj = np.divmod(((box[0] > touch) & (box[1] > touch)).ravel().nonzero()[0], len(fix))
     fa, fb = mov.take(ci), fix.take(cj)
     if len(fa):
         # Separating axes: every side normal of both faces (folded: rotated or mirrored).
-        m = moved.faces_matrix.reshape(n_f, 4).T  # rows a00, a01, a10, a11
-        ax = m[0] * geo.nx + m[1] * geo.ny  # (K, F)
-        ay = m[2] * geo.nx + m[3] * geo.ny
-        px, py = poly[0], poly[1]
-        own = ax[:, None] * px[None] + ay[:, None] * py[None]  # (K axes, K corners, F)
+        m = np.ascontiguousarray(mats.reshape(n_f, 4).T)  # rows a00, a01, a10, a11
+        # (2, K, F): x = a00 nx + a01 ny and y = a10 nx + a11 ny of every side normal
+        axy = m[0::2, None] * geo.nx + m[1::2, None] * geo.ny
+        own = axy[0][:, None] * poly[0][None] + axy[1][:, None] * poly[1][None]  # (K, K, F)
         own_lo, own_hi = own.min(axis=1), own.max(axis=1)
-
-        def overlap(x: np.ndarray, y: np.ndarray) -> np.ndarray:
-            """Least overlap of the projections of faces x and y on x's axes (per pair).
-            take() keeps the pair axis innermost in memory (``a[:, idx]`` would not)."""
-            other = ax.take(x, axis=1)[:, None] * px.take(y, axis=1)[None]
-            other += ay.take(x, axis=1)[:, None] * py.take(y, axis=1)[None]
-            ov = np.minimum(own_hi.take(x, axis=1), other.max(axis=1))
-            ov -= np.maximum(own_lo.take(x, axis=1), other.min(axis=1))
-            return ov.min(axis=0)
-
-        # the moved faces' axes first, the fixed faces' on the pairs they leave
-        depth = overlap(fa, fb)
-        live = np.flatnonzero(depth > touch)
-        depth[live] = np.minimum(depth[live], overlap(fb[live], fa[live]))
-        if ((depth > touch) & (depth < clear)).any():
+        # Least overlap of the projections of faces x and y on x's axes, per pair: the
+        # moved faces' axes (first half) and the fixed faces' (second half) in one pass.
+        # take() keeps the pair axis innermost in memory (``a[:, idx]`` would not).
+        x, y = np.concatenate([fa, fb]), np.concatenate([fb, fa])
+        a, c = axy.take(x, axis=2), poly.take(y, axis=2)  # x's axes, y's corners
+        other = a[0][:, None] * c[0][None]
+        other += a[1][:, None] * c[1][None]
+        ov = np.minimum(own_hi.take(x, axis=1), other.max(axis=1))
+        ov -= np.maximum(own_lo.take(x, axis=1), other.min(axis=1))
+        ov = ov.min(axis=0)
+        depth, depth_back = ov[: len(fa)], ov[len(fa) :]
+        depth = np.where(depth > touch, np.minimum(depth, depth_back), depth)
+        if np.count_nonzero((depth > touch) & (depth < clear)):
             return "two faces overlap by a sliver"
         hit = depth >= clear
         fa, fb = fa[hit], fb[hit]
-    new_keys = np.minimum(fa, fb) * n_f + np.maximum(fa, fb)
-    new_above = np.where(moving.take(np.minimum(fa, fb)), towards, -towards).astype(np.int8)
+    first = np.minimum(fa, fb)
+    new_keys = first * n_f + np.maximum(fa, fb)
+    new_above = np.where(moving.take(first), towards, -towards).astype(np.int8)
 
     # -- kept pairs: the fixed part's as they were, M's turned over
     old_p = state.pairs
@@ -763,27 +872,26 @@ def _incremental_fold(
         old_a = state.above[keep]
         keys = np.concatenate([(old_p[:, 0] * n_f + old_p[:, 1])[keep], new_keys])
         vals = np.concatenate([np.where(mi[keep], -old_a, old_a).astype(np.int8), new_above])
-        order = np.argsort(keys, kind="stable")
+        order = keys.argsort(kind="stable")
         keys, vals = keys.take(order), vals.take(order)
     else:
-        order = np.argsort(new_keys, kind="stable")
+        order = new_keys.argsort(kind="stable")
         keys, vals = new_keys.take(order), new_above.take(order)
 
     # -- hinge crease angles (step 5): the moving face lies above the fixed one iff M
     # swings towards +z, so V iff that is the fixed face's front side
-    ef = cp.edges_faces
     was_folded = np.abs(state.alpha.take(hinges)) >= 180.0 - 1e-9
-    h_a = ef[hinges, 0]
-    h_fix = np.where(moving.take(h_a), ef[hinges, 1], h_a)
-    orient = moved.faces_orientation
+    h_a = geo.ef0.take(hinges)  # hinges have both faces
+    h_fix = np.where(moving.take(h_a), geo.ef1.take(hinges), h_a)
+    orient = _orientation(mats)
     alpha = state.alpha.copy()
-    alpha[hinges] = np.where(
-        was_folded, 0.0, np.where(towards * orient.take(h_fix) > 0, 180.0, -180.0)
-    )
+    turned = orient.take(h_fix) * (180.0 * towards)  # ±180 exactly: orientations are ±1
+    turned[was_folded] = 0.0
+    alpha[hinges] = turned
 
     if verify:
         bad = _hinge_violations(
-            cp, geo, vf, n, s, side, moving, moving_side, hinges, keys, vals, touch, clear
+            cp, geo, vf, n, s, side, moving, moving_side, hinges, on_line, keys, vals, touch, clear
         )
         if isinstance(bad, str):
             return bad
@@ -802,7 +910,25 @@ def _incremental_fold(
     pairs = np.empty((len(keys), 2), dtype=np.int64)
     np.divmod(keys, n_f, out=(pairs[:, 0], pairs[:, 1]))
     rho = np.maximum(state.rho, np.abs(alpha) * (1.0 / 180.0))
-    new_state = moved.evolve(alpha=alpha, rho=rho, pairs=pairs, above=vals)
+    for arr in (alpha, rho, mats, trans, pairs, vals, vf, orient):
+        arr.setflags(write=False)  # all fresh and contiguous: what evolve's freezing does
+    new_state = _raw_state(
+        {
+            "cp": cp,
+            "alpha": alpha,
+            "rho": rho,
+            "faces_matrix": mats,
+            "faces_translation": trans,
+            "pairs": pairs,
+            "above": vals,
+            "psi": state.psi,
+            "flipped": state.flipped,
+            "t": state.t,
+            "open_fold": None,  # a line fold starts from and ends in a flat state
+            "faces_orientation": orient,
+            "vertices_folded": vf,
+        }
+    )
     if verify:
         _mark_layers_checked(new_state)
     return LineFoldOutcome(True, Reason.OK, state=new_state, moving=moving, hinges=hinges)
@@ -832,6 +958,7 @@ def _hinge_violations(
     moving: np.ndarray,
     moving_side: int,
     hinges: np.ndarray,
+    on_line: np.ndarray,
     keys: np.ndarray,
     vals: np.ndarray,
     touch: float,
@@ -851,27 +978,38 @@ def _hinge_violations(
     spans every crease on L it overlaps (taco-tortilla, or tortilla-tortilla with C = D).
     """
     ef = cp.edges_faces
-    el = np.flatnonzero(geo.interior & (s.take(geo.ev0) == 0) & (s.take(geo.ev1) == 0))
+    el = (geo.interior & on_line).nonzero()[0]
     t = vf[:, 0] * -float(n[1]) + vf[:, 1] * float(n[0])  # position along L
     tu, tv = t.take(geo.ev0.take(el)), t.take(geo.ev1.take(el))
     t0, t1 = np.minimum(tu, tv), np.maximum(tu, tv)
-    hp = np.searchsorted(el, hinges)  # hinges lie on L: their rows in el
+    crossed = (side == 0).nonzero()[0]
+    if len(crossed) == 0:
+        # The common case first, in a few calls: no two creases on L overlap by more than
+        # a touch, so no hinge has anything to run into. A sweep over the intervals sorted
+        # by start: the largest overlap of interval j with an earlier one is
+        # min(running max of the earlier ends, its end) - its start, which is the largest
+        # of the very differences ``ov`` takes below (the subtraction is monotone).
+        order = t0.argsort()
+        start, end = t0.take(order), t1.take(order)
+        reach = np.minimum(np.maximum.accumulate(end[:-1]), end[1:])
+        if not np.count_nonzero(reach - start[1:] > touch):
+            return ()
+    hp = el.searchsorted(hinges)  # hinges lie on L: their rows in el
     is_h = np.zeros(len(el), dtype=bool)
     is_h[hp] = True
     # hinge x crease on L: each pair once (a hinge with a later edge, or with a non-hinge)
     ov = np.minimum.outer(t1.take(hp), t1) - np.maximum.outer(t0.take(hp), t0)
     ov[(el[None] <= hinges[:, None]) & is_h[None]] = -np.inf
-    if ((ov > touch) & (ov < clear)).any():
+    if np.count_nonzero((ov > touch) & (ov < clear)):
         return "two creases on the fold line overlap by a sliver"
-    xh, y = np.nonzero(ov >= clear)
-    crossed = np.flatnonzero(side == 0)
+    xh, y = (ov >= clear).nonzero()
     if len(xh) == 0 and len(crossed) == 0:
         return ()  # no crease or face for a hinge to run into
     x = hp.take(xh)
     new_side = np.where(moving, -moving_side, side)
     fa, fb = ef[el, 0], ef[el, 1]
     sa, sb = new_side.take(fa), new_side.take(fb)
-    if (sa == 0).any() or (sb == 0).any():
+    if np.count_nonzero(sa == 0) or np.count_nonzero(sb == 0):
         return "a face with a side on the fold line is crossed by it"
     taco = sa == sb
     rows: list[tuple[int, np.ndarray, np.ndarray]] = []  # (kind, faces (m, 4), edges (m, 2))
@@ -906,22 +1044,33 @@ def _hinge_violations(
         rows.append((TACO_TORTILLA, f4[taco[h]], e2[taco[h]]))
         rows.append((TORTILLA_TORTILLA, f4[~taco[h]], e2[~taco[h]]))
 
+    live = [(kind, f4, e2) for kind, f4, e2 in rows if len(f4)]
+    if not live:
+        return ()
     tab = constraint_tables()
     n_f = cp.n_faces
+    # Every literal of every constraint looked up in one batch (literal-major per family):
+    # one searchsorted instead of one per literal.
+    xs, ys = [], []
+    for kind, f4, _ in live:
+        xs.append(f4.take([p for p, _ in LITERALS[kind]], axis=1).T.ravel())
+        ys.append(f4.take([q for _, q in LITERALS[kind]], axis=1).T.ravel())
+    orders = _order_lookup(keys, vals, n_f, np.concatenate(xs), np.concatenate(ys))
+    if np.count_nonzero(orders == 0):
+        return "a hinge constraint names faces that do not overlap"
     first_kind = len(KINDS)
     bad_faces: set[int] = set()
     bad_edges: set[int] = set()
-    for kind, f4, e2 in rows:
-        if len(f4) == 0:
-            continue
-        code = np.full(len(f4), tab.base[kind], dtype=np.int64)
-        for k, (px, py) in enumerate(LITERALS[kind]):
-            o = _order_lookup(keys, vals, n_f, f4[:, px], f4[:, py])
-            if (o == 0).any():
-                return "a hinge constraint names faces that do not overlap"
-            code += np.where(o > 0, 1, 2) * int(tab.pow3[k])
+    at = 0
+    for kind, f4, e2 in live:
+        n_lit = len(LITERALS[kind])
+        o = orders[at : at + n_lit * len(f4)].reshape(n_lit, len(f4))
+        at += n_lit * len(f4)
+        # base-3 digit per literal: 1 where x is above y, 2 below (exact integers)
+        pow3 = np.asarray(tab.pow3[:n_lit], dtype=np.int64)
+        code = tab.base[kind] + (np.where(o > 0, 1, 2) * pow3[:, None]).sum(axis=0)
         bad = tab.conflict[code]
-        if bad.any():
+        if np.count_nonzero(bad):
             n_named = 3 if kind == TACO_TORTILLA else 4
             bad_faces.update(int(f) for f in f4[bad][:, :n_named].ravel())
             bad_edges.update(int(e) for e in e2[bad].ravel() if e >= 0)

@@ -258,10 +258,8 @@ def _place_vertices(cp: CreasePattern, mats: np.ndarray, trans: np.ndarray) -> n
     n_f = len(mats)
     m = mats.reshape(n_f, 4).T.take(first, axis=1)  # (4, V): a00, a01, a10, a11
     t = trans.T.take(first, axis=1)  # (2, V)
-    x, y = xy[0], xy[1]
-    out = np.empty((len(x), 2))
-    out[:, 0] = m[0] * x + m[1] * y + t[0]
-    out[:, 1] = m[2] * x + m[3] * y + t[1]
+    # both coordinates at once: row k is a_k0 x + a_k1 y + t_k, in that order
+    out = np.ascontiguousarray((m[0::2] * xy[0] + m[1::2] * xy[1] + t).T)
     unplaced = _UNPLACED.get(cp)
     if unplaced is not None:
         out[unplaced] = 0.0
@@ -309,6 +307,21 @@ def _ro(a: np.ndarray) -> np.ndarray:
     a = np.ascontiguousarray(a)
     a.setflags(write=False)
     return a
+
+
+def _orientation(mats: np.ndarray) -> np.ndarray:
+    """+1 / −1 per face: the sign of its matrix's determinant (int8)."""
+    det = mats[:, 0, 0] * mats[:, 1, 1] - mats[:, 0, 1] * mats[:, 1, 0]
+    return np.sign(det).astype(np.int8)
+
+
+def _raw_state(fields: dict[str, Any]) -> FoldState:
+    """``FoldState(**fields)`` without the dataclass ``__init__`` (one field at a time
+    through ``object.__setattr__``): the step builds a few states per call. ``fields``
+    must name every field, arrays already frozen."""
+    new = object.__new__(FoldState)
+    new.__dict__.update(fields)
+    return new
 
 
 @dataclass(frozen=True, eq=False)
@@ -361,12 +374,15 @@ class FoldState:
             "open_fold": self.open_fold,
         }
         for key, value in changes.items():
+            if key not in data:
+                raise TypeError(f"FoldState has no field {key!r}")
             data[key] = _ro(np.asarray(value)) if isinstance(value, np.ndarray) else value
-        new = FoldState(**data)
+        new = _raw_state(data)
         if "faces_matrix" not in changes and "faces_translation" not in changes:
+            mine = self.__dict__
             for derived in ("faces_orientation", "vertices_folded"):  # same transforms
-                if derived in self.__dict__:
-                    new.__dict__[derived] = self.__dict__[derived]
+                if derived in mine:
+                    new.__dict__[derived] = mine[derived]
         if _layers_checked(self) and _KEEPS_CHECK.issuperset(changes):
             _mark_layers_checked(new)
         return new
@@ -448,9 +464,7 @@ class FoldState:
     @cached_property
     def faces_orientation(self) -> np.ndarray:
         """+1 where a face shows its front towards model +z, −1 where flipped."""
-        m = self.faces_matrix
-        det = m[:, 0, 0] * m[:, 1, 1] - m[:, 0, 1] * m[:, 1, 0]
-        return _ro(np.sign(det).astype(np.int8))
+        return _ro(_orientation(self.faces_matrix))
 
     @cached_property
     def vertices_folded(self) -> np.ndarray:
@@ -480,7 +494,7 @@ class FoldState:
         if i == j:
             return 0
         a, b, sign = (i, j, 1) if i < j else (j, i, -1)
-        hit = np.flatnonzero((self.pairs[:, 0] == a) & (self.pairs[:, 1] == b))
+        hit = ((self.pairs[:, 0] == a) & (self.pairs[:, 1] == b)).nonzero()[0]
         return int(self.above[hit[0]]) * sign if len(hit) else 0
 
     def face_orders(self) -> list[list[int]]:
