@@ -3,7 +3,8 @@
     python scripts/make_ops_figures.py   # writes docs/img/ops/*.png
 
 Each figure: the crease pattern after the step (changed creases highlighted), the
-folded state before, and the folded state after.
+folded state before, and the folded state after. The partial-angle figure shows its 3-D
+state through the offscreen renderer (token mode: line mode has no partial angles).
 """
 
 from __future__ import annotations
@@ -53,8 +54,33 @@ def crease_label(state) -> object:
     return state.cp.replace(edges_assignment=state.z.tolist(), edges_foldAngle=state.alpha)
 
 
+def partial_figure() -> None:
+    """A valley of the square's horizontal midline at 90°: the flat start and the 3-D
+    state, seen from a tilted camera (the hinge runs along x, so the raised half shows)."""
+    from fold_env.render import render_state
+    from fold_env.sim.state import FoldState
+
+    cp = run_line_program([S("precrease", ((0, 0.5), (1, 0.5)), moving=(0.5, 1))]).final.cp
+    e = int(np.flatnonzero(~cp.edges_is_boundary)[0])
+    start = FoldState.initial(cp)
+    act = {"op": "valley", "edge": e, "side": "right", "scope": "all", "angle": 90}
+    res = Level0Sim().step(cp, start, act)
+    assert res.valid and not res.next_state.is_flat, res.reason
+    fig, axes = plt.subplots(1, 3, figsize=(9, 3), dpi=90)
+    plot_cp(crease_label(res.next_state), axes[0], highlight_edges=[e], title="crease pattern")
+    plot_folded(start, axes[1], title="before")
+    axes[2].imshow(render_state(res.next_state, width=320, height=240, elevation=55.0))
+    axes[2].set_axis_off()
+    axes[2].set_title("after (3-D, 90°)")
+    fig.suptitle("valley at 90° (partial angle)")
+    fig.savefig(OUT / "partial_angle.png", bbox_inches="tight")
+    plt.close(fig)
+    print(f"wrote {OUT / 'partial_angle.png'}")
+
+
 def main() -> None:
     OUT.mkdir(parents=True, exist_ok=True)
+    partial_figure()
     for name, (setup, step) in CASES.items():
         run = run_line_program([*setup, step], sim=Level0Sim())
         assert run.valid, (name, run.results[-1].info)
