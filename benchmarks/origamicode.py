@@ -203,13 +203,27 @@ def _cpu_seconds() -> float:
     return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
 
 
+def _steal_seconds() -> float:
+    """CPU seconds the hypervisor took from this virtual machine since boot (all cores;
+    Linux ``/proc/stat``; NaN elsewhere). On a shared VM the same run's wall time varies
+    with it."""
+    try:
+        with open("/proc/stat") as fh:
+            fields = fh.readline().split()
+        return int(fields[8]) / os.sysconf("SC_CLK_TCK")
+    except (OSError, IndexError, ValueError):
+        return float("nan")
+
+
 def run_data(args: argparse.Namespace) -> int:
     config = DataConfig(target_transitions=args.transitions)
     with tempfile.TemporaryDirectory() as tmp:
         cpu0 = _cpu_seconds()
+        steal0 = _steal_seconds()
         t0 = time.perf_counter()
         rep = generate(tmp, config, workers=args.workers)
         wall = time.perf_counter() - t0
+        steal = _steal_seconds() - steal0
         # CPU time of this process and its (reaped) workers: on a machine shared with
         # other jobs the wall time says how busy the machine was, this what the run costs.
         cpu = _cpu_seconds() - cpu0
@@ -238,7 +252,8 @@ def run_data(args: argparse.Namespace) -> int:
     print(body)
     print(
         f"{rep.transitions} transitions in {wall:.1f} s with {args.workers} workers; "
-        f"{cpu:.1f} CPU s ({rep.transitions / max(cpu, 1e-9):.0f} transitions per CPU s)"
+        f"{cpu:.1f} CPU s ({rep.transitions / max(cpu, 1e-9):.0f} transitions per CPU s); "
+        f"{steal:.0f} s stolen by the hypervisor"
     )
     if args.write:
         _dataset_section("Default dataset: perturbation kinds", body)
@@ -246,14 +261,16 @@ def run_data(args: argparse.Namespace) -> int:
         write_section(
             "Data engine",
             "| transitions | shards | workers | wall s | CPU s | transitions / CPU s | "
-            "load (1 min) at end | target |\n|---|---|---|---|---|---|---|---|\n"
+            "load (1 min) at end | CPU s stolen (VM) | target |\n"
+            "|---|---|---|---|---|---|---|---|---|\n"
             f"| {rep.transitions} | {rep.shards} | {args.workers} | {wall:.0f} | {cpu:.0f} | "
-            f"{rep.transitions / max(cpu, 1e-9):.0f} | {load:.1f} | "
+            f"{rep.transitions / max(cpu, 1e-9):.0f} | {load:.1f} | {steal:.0f} | "
             f"76,000 in ≤ 300 s ({'met' if wall <= 300 else 'not met'}) |\n\n"
             f"CPU s: user + system time of the run and its workers. With {args.workers} "
             f"workers on {os.cpu_count()} cores the run needs at least CPU s / "
             f"{args.workers} of wall time; a wall time far above that means the machine was "
-            "shared with other jobs (the load column).",
+            "shared with other jobs (the load column) or the virtual machine's host took "
+            "CPU time (stolen, from /proc/stat, summed over cores).",
             command=f"python benchmarks/origamicode.py data --workers {args.workers} --write",
         )
     return 0
