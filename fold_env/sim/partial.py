@@ -39,7 +39,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..cp.pattern import CreasePattern
-from .state import FoldState, OpenFold, _ro
+from .state import FoldState, OpenFold, _ro, lifted_poses, rotation3d
 
 __all__ = [
     "OVERLAP_RTOL",
@@ -93,20 +93,7 @@ def rigid_poses(
     """The flat ``state``'s lifted isometries with ``moving`` rotated by ``angle`` degrees
     about the line through ``point`` (model plane) along the unit 3-D ``axis``:
     ``(R (F, 3, 3), T (F, 3))``, as :meth:`FoldState.faces_transform3d` builds them."""
-    from .state import rotation3d
-
-    n_f = state.cp.n_faces
-    rot = np.zeros((n_f, 3, 3))
-    rot[:, :2, :2] = state.faces_matrix
-    rot[:, 2, 2] = state.faces_orientation
-    trans = np.zeros((n_f, 3))
-    trans[:, :2] = state.faces_translation
-    q = rotation3d(axis, angle)
-    p = np.array([float(point[0]), float(point[1]), 0.0])
-    m = np.asarray(moving, dtype=bool)
-    rot[m] = q @ rot[m]
-    trans[m] = (trans[m] - p) @ q.T + p
-    return rot, trans
+    return lifted_poses(state, moving, point, rotation3d(axis, angle))
 
 
 def _padded_cycles(cp: CreasePattern) -> np.ndarray:

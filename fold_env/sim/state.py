@@ -315,6 +315,30 @@ def _orientation(mats: np.ndarray) -> np.ndarray:
     return np.sign(det).astype(np.int8)
 
 
+def lifted_poses(
+    state: FoldState,
+    moving: np.ndarray | None = None,
+    point: Any = (0.0, 0.0),
+    rotation: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The flat isometries of ``state`` lifted to 3-D, ``X = R @ (x, y, 0) + T`` as
+    ``(R (F, 3, 3), T (F, 3))`` (``R[2, 2]`` is the face's orientation, so a flipped face's
+    normal points to −z), with the ``moving`` faces then turned by the 3×3 ``rotation``
+    about the line through ``point`` (model plane) — an open fold's poses."""
+    n_f = state.cp.n_faces
+    rot = np.zeros((n_f, 3, 3))
+    rot[:, :2, :2] = state.faces_matrix
+    rot[:, 2, 2] = state.faces_orientation
+    trans = np.zeros((n_f, 3))
+    trans[:, :2] = state.faces_translation
+    if moving is not None and rotation is not None:
+        p = np.array([float(point[0]), float(point[1]), 0.0])
+        m = np.asarray(moving, dtype=bool)
+        rot[m] = rotation @ rot[m]
+        trans[m] = (trans[m] - p) @ rotation.T + p
+    return rot, trans
+
+
 def _raw_state(fields: dict[str, Any]) -> FoldState:
     """``FoldState(**fields)`` without the dataclass ``__init__`` (one field at a time
     through ``object.__setattr__``): the step builds a few states per call. ``fields``
@@ -425,19 +449,11 @@ class FoldState:
         faces: that, followed by the rotation about the fold line."""
         got = self.__dict__.get("_transform3d")
         if got is None:
-            n_f = self.cp.n_faces
-            rot = np.zeros((n_f, 3, 3))
-            rot[:, :2, :2] = self.faces_matrix
-            rot[:, 2, 2] = self.faces_orientation
-            trans = np.zeros((n_f, 3))
-            trans[:, :2] = self.faces_translation
             of = self.open_fold
-            if of is not None:
-                q = of.rotation()
-                p = np.array([*of.point, 0.0])
-                m = np.asarray(of.moving, dtype=bool)
-                rot[m] = q @ rot[m]
-                trans[m] = (trans[m] - p) @ q.T + p
+            if of is None:
+                rot, trans = lifted_poses(self)
+            else:
+                rot, trans = lifted_poses(self, of.moving, of.point, of.rotation())
             got = (_ro(rot), _ro(trans))
             self.__dict__["_transform3d"] = got
         return got
