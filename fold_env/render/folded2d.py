@@ -1,10 +1,15 @@
-"""2-D picture of a flat folded state (matplotlib; no GL).
+"""2-D picture of a folded state (matplotlib; no GL).
 
 Faces are drawn in view coordinates from the bottom of the stack to the top, as the
 viewer sees them: front sides cream, back sides a darker colour, each slightly
 translucent so that layers show through; folded edges are drawn on top. The stacking
 is a topological order of the pairwise layer order (cycles, which flat states may have,
 are broken at the first remaining face).
+
+A 3-D state (an open partial fold) is drawn as the viewer sees it from above: every face
+at its 3-D pose projected onto the view plane (a face standing at 90° is a line), the
+side facing the viewer coloured, the open fold's faces painted after the flat stack when
+they swing towards the viewer and before it when they swing away.
 """
 
 from __future__ import annotations
@@ -49,6 +54,27 @@ def stacking_order(state: FoldState) -> list[int]:
     return order
 
 
+def _view_faces(state: FoldState) -> tuple[np.ndarray, np.ndarray, list[int]]:
+    """Vertex positions in the view plane, per face the side the viewer sees (+1 front),
+    and the painting order (see the module docstring)."""
+    order = stacking_order(state)
+    if state.is_flat:
+        return state.vertices_view, state.faces_orientation * (-1 if state.flipped else 1), order
+    from ..sim.state import view_matrix3d
+
+    of = state.open_fold
+    assert of is not None
+    rot, _ = state.faces_transform3d()
+    normal_z = (rot[:, :, 2] @ view_matrix3d(state.psi, state.flipped).T)[:, 2]
+    orient = np.where(normal_z >= 0.0, 1, -1)
+    moving = np.asarray(of.moving, dtype=bool)
+    # The open fold's faces lie above the flat stack (towards the viewer) or below it.
+    up = float((state.vertices_view3d[:, 2]).max(initial=0.0)) > 1e-12 * state.cp.scale
+    still = [f for f in order if not moving[f]]
+    lifted = [f for f in order if moving[f]]
+    return state.vertices_view3d[:, :2], orient, still + lifted if up else lifted + still
+
+
 def plot_folded(
     state: FoldState, ax: Axes | None = None, *, title: str | None = None, alpha: float = 0.85
 ) -> Axes:
@@ -62,9 +88,8 @@ def plot_folded(
     if ax is None:
         _, ax = plt.subplots(figsize=(4, 4), dpi=100)
     cp = state.cp
-    pts = state.vertices_view
-    orient = state.faces_orientation * (-1 if state.flipped else 1)
-    for f in stacking_order(state):
+    pts, orient, order = _view_faces(state)
+    for f in order:
         cyc = list(cp.faces_vertices[f])
         ax.add_patch(
             MplPolygon(

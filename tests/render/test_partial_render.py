@@ -7,6 +7,7 @@ import pytest
 
 from fold_env.render import render_state
 from fold_env.render.episode import episode_frames, step_motion, step_poses
+from fold_env.render.folded2d import _view_faces, plot_folded
 from fold_env.render.view3d import BACK_RGB, FRONT_RGB, state_poses
 from fold_env.sim.level0 import Level0Sim
 from fold_env.sim.program import LineStep, run_line_program
@@ -76,3 +77,33 @@ def test_episode_animates_into_and_out_of_the_open_fold(folds) -> None:  # type:
     frames = episode_frames([s0, s90, s180], 80, 60, frames_per_step=3, hold=0, backend="mpl")
     assert len(frames) == 1 + 2 * 3
     assert not np.array_equal(frames[1], frames[3])
+
+
+def _patch_areas(state) -> dict[int, float]:  # type: ignore[no-untyped-def]
+    """Area of each face's polygon as ``plot_folded`` draws it (shoelace, view plane)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib.patches import Polygon
+
+    ax = plot_folded(state)
+    polys = [p.get_xy()[:-1] for p in ax.patches if isinstance(p, Polygon)]
+    order = _view_faces(state)[2]
+    out = {}
+    for f, xy in zip(order, polys, strict=True):
+        x, y = xy[:, 0], xy[:, 1]
+        out[f] = 0.5 * abs(float(np.dot(x, np.roll(y, 1)) - np.dot(y, np.roll(x, 1))))
+    return out
+
+
+def test_2d_view_projects_the_open_fold(folds) -> None:  # type: ignore[no-untyped-def]
+    s0, s90, s180 = folds
+    m = int(np.flatnonzero(s90.open_fold.moving)[0])
+    f = int(np.flatnonzero(~s90.open_fold.moving)[0])
+    areas = _patch_areas(s90)
+    # seen from above, the wall standing at 90° is a line; the floor keeps its area
+    assert areas[m] == pytest.approx(0.0, abs=1e-12) and areas[f] == pytest.approx(0.5)
+    assert _view_faces(s90)[2][-1] == m  # a valley's raised face is painted last
+    # the flat states are drawn as before: both halves, full area
+    assert all(a == pytest.approx(0.5) for a in _patch_areas(s0).values())
+    assert all(a == pytest.approx(0.5) for a in _patch_areas(s180).values())
