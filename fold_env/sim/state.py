@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import hashlib
 import weakref
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import cached_property
 from typing import Any
 
@@ -141,18 +141,7 @@ class OpenFold:
         return rotation3d(self.axis, self.angle)
 
     def with_angle(self, angle: float) -> OpenFold:
-        return OpenFold(
-            moving=self.moving,
-            hinges=self.hinges,
-            normal=self.normal,
-            offset=self.offset,
-            moving_side=self.moving_side,
-            towards=self.towards,
-            angle=float(angle),
-            base_alpha=self.base_alpha,
-            alpha_flat=self.alpha_flat,
-            base_checked=self.base_checked,
-        )
+        return replace(self, angle=float(angle))
 
     def hinge_alpha(self, angle: float | None = None) -> np.ndarray:
         """The hinges' α at ``angle`` (default: this fold's): the dihedral angle moves
@@ -423,21 +412,7 @@ class FoldState:
         of = self.open_fold
         if of is None:
             return self
-        base = FoldState(
-            cp=self.cp,
-            alpha=of.base_alpha,
-            rho=self.rho,
-            faces_matrix=self.faces_matrix,
-            faces_translation=self.faces_translation,
-            pairs=self.pairs,
-            above=self.above,
-            psi=self.psi,
-            flipped=self.flipped,
-            t=self.t,
-        )
-        for derived in ("faces_orientation", "vertices_folded"):  # same isometries
-            if derived in self.__dict__:
-                base.__dict__[derived] = self.__dict__[derived]
+        base = self.evolve(alpha=of.base_alpha, open_fold=None)  # keeps the derived poses
         if of.base_checked:
             _mark_layers_checked(base)
         return base

@@ -42,7 +42,7 @@ import numpy as np
 from ...sim.program import LineStep as S
 from ..types import Category, Param, Setting
 from ._bases import R2
-from .long_tail_bird import NECK, TAIL, _exact, _flap, neck_head_tail
+from .long_tail_bird import NECK, NECK_OOD_DOC, TAIL, _exact, _flap, neck_head_tail
 
 Point = tuple[float, float]
 
@@ -129,5 +129,5 @@ CATEGORY = Category(
         ),
     ),
     program=program,
-    ood_doc="neck = 0.40 (a neck reverse-folded lower than any in training) is held out.",
+    ood_doc=NECK_OOD_DOC,
 )

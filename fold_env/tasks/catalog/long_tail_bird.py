@@ -111,6 +111,9 @@ NECK = Param(
         0.40: "with a low neck",
     },
 )
+#: The OOD note of every category that takes ``NECK`` (its held-out value).
+NECK_OOD_DOC = "neck = 0.40 (a neck reverse-folded lower than any in training) is held out."
+
 TAIL = Param(
     "tail",
     (30.0, 40.0),
@@ -139,5 +142,5 @@ CATEGORY = Category(
         ),
     ),
     program=program,
-    ood_doc="neck = 0.40 (a neck reverse-folded lower than any in training) is held out.",
+    ood_doc=NECK_OOD_DOC,
 )
