@@ -173,8 +173,12 @@ def build_instance(
     sim = sim or Level0Sim()
     if symmetry not in SYMMETRIES:
         raise ValueError(f"unknown symmetry {symmetry!r}")
-    if symmetry == "identity" or not transport:
+    if not transport:
         return _direct(category, setting, symmetry, sim)
+    # The identity instance is built once per process and setting, whichever of the
+    # setting's symmetries asks first: the data engine's shards hold a setting's
+    # identity and its symmetric instances together, and building the identity for
+    # itself and again as the others' base cost a second replay and grounding.
     key = (category.name, setting_key(setting))
     base = _IDENTITY_CACHE.get(key)
     if base is None or base.line_program != tuple(category.program(setting)):
@@ -182,5 +186,7 @@ def build_instance(
         if len(_IDENTITY_CACHE) > 256:
             _IDENTITY_CACHE.clear()
         _IDENTITY_CACHE[key] = base
+    if symmetry == "identity":
+        return base
     inst = _transported(base, symmetry, sim)
     return inst if inst is not None else _direct(category, setting, symmetry, sim)

@@ -168,6 +168,27 @@ def test_transported_instances_equal_direct_grounding(g: str) -> None:
     assert a.line_program == b.line_program
 
 
+def test_a_settings_identity_is_replayed_and_grounded_once(monkeypatch) -> None:
+    """The identity and the symmetric instances of a setting share one direct build,
+    whichever is asked for first, and the shared identity is the direct one."""
+    from fold_env.tasks import build
+
+    cat = get_category("cup")
+    setting = cat.settings()[3]
+    build._IDENTITY_CACHE.pop((cat.name, build.setting_key(setting)), None)
+    calls = []
+    real = build._direct
+    monkeypatch.setattr(build, "_direct", lambda *a: calls.append(a[2]) or real(*a))
+    sym = build_instance(cat, setting, "rot90")
+    ident = build_instance(cat, setting, "identity")
+    again = build_instance(cat, setting, "flip_x")
+    assert calls == ["identity"]
+    assert sym.grounding == again.grounding == "transported"
+    fresh = build_instance(cat, setting, "identity", transport=False)
+    assert calls == ["identity", "identity"]
+    assert ident.actions == fresh.actions and ident.target.key == fresh.target.key
+
+
 def test_a_pending_category_is_listed_only_when_named() -> None:
     from fold_env.tasks.registry import PENDING_MODULES, get_category
 
