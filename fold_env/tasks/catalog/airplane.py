@@ -5,8 +5,9 @@ centre line x = 1/2; valley both top corners to it; valley both slanted edges to
 (22.5° to the axis, the "dart" narrowing); mountain the model in half along x = 1/2; valley
 the front wing down and mountain the back wing behind along one line from the nose to a
 point at the keel depth from the tail. 8 steps, ops Pc, V, M. The diagrams end by opening
-both wings to about 90°; Level-0 has no partial angles yet, so the target is the flat-folded
-plane before that 3-D shaping step.
+both wings to about 90°, two open folds at once; Level-0's partial angles open one fold at a
+time (docs/ops.md, "Partial angles"), so the target is the flat-folded plane before that
+3-D shaping step.
 
 Parameters: ``keel`` — the keel's depth at the tail (the wing line runs from the nose to
 x = 1/2 + keel on the tail edge; the reference has 1/8); ``dart`` — whether the slanted

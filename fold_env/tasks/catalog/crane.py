@@ -6,8 +6,9 @@ collapse to the preliminary base, kite and top-triangle precreases, petal fold f
 back), turn over, narrow both legs front and back (V, V, M, M from each leg tip), inside
 reverse fold the neck and the tail through the hinge centre, inside reverse fold the head.
 About 20 steps; ops Pc, collapse (preliminary base, 2 petal folds), V, M, TO, IR ×3. The
-final form of the real model is 3-D (wings spread down to about 90°); Level-0 has no
-partial fold angles yet, so the target is the flat-folded crane before that shaping step.
+final form of the real model is 3-D (wings spread down to about 90°: two open folds at
+once; ``final`` says so); Level-0's partial angles open one fold at a time (docs/ops.md,
+"Partial angles"), so the target is the flat-folded crane before that shaping step.
 
 Parameters: ``neck`` and ``tail`` —
 where the neck's (tail's) reverse-fold line crosses the leg's narrowed edge, as the distance

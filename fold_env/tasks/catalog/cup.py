@@ -7,8 +7,9 @@ down behind along the line through the two flaps' tips. 5 steps, ops V and M. Tw
 deviations, said plainly: (1) the diagrams tuck the front apex layer into the pocket of the
 front flap; Level-0's line folds have no tuck, so it is folded down as a valley over the
 front — the same crease pattern (same creases, same M/V labels), only that flap's place in
-the stack differs; (2) the diagrams end by opening the cup's mouth, and Level-0 has no
-partial angles yet, so the target is the flat-folded cup before that 3-D step.
+the stack differs; (2) the diagrams end by opening the cup's mouth, which bends the layers
+apart rather than turning one flap about one line (the only partial angle Level-0 has,
+docs/ops.md), so the target is the flat-folded cup before that 3-D step.
 
 Parameters: ``reach`` — where each base corner lands on the opposite side, as its height
 above the apex along that side (√2 − 1 in the reference, the 22.5° construction whose

@@ -18,8 +18,9 @@ first, and the ``sink`` token with the same seed reproduces it: see
 docs/design/compound-completion.md).
 Unlike the crane (both lower flaps narrowed, pointed tail), the flapping bird (neither
 flap narrowed, no head) and the long-tailed bird (pointed tail, wings folded down), the
-tail is a broad flap with its point sunk. Flat: a folder would spread the wings in 3-D
-afterwards; Level-0 has no partial angles, so the target is the flat dove.
+tail is a broad flap with its point sunk. Flat: a folder would spread both wings in 3-D
+afterwards (two open folds at once; Level-0's partial angles open one), so the target is
+the flat dove.
 
 Parameters: ``neck`` — where the neck's reverse-fold line crosses the narrowed edge, as
 the distance along it from the waist (the crane's reference √(2+√2)/4 ≈ 0.462 puts the

@@ -25,8 +25,9 @@ the first kite precrease (Level-0's internal "stacking of a rigid part changed" 
 Not modelled: the diagrams then pull the four blintz corners out from inside the base
 (they become the legs) and thin the body with sinks, and the wings are spread in 3-D.
 Pulling a hidden corner out needs new creases formed while others unfold, which neither a
-line fold nor a collapse of precreased creases can express; Level-0 has no sinks or
-partial angles yet. The target is the flat blintzed-base dragon with the corners inside.
+line fold nor a collapse of precreased creases can express (nor a partial angle, which
+turns one flap rigidly about one line). The target is the flat blintzed-base dragon with
+the corners inside.
 
 Parameters: ``neck`` — where the neck's reverse-fold line crosses the leg's narrowed edge,
 as the distance along that edge from the waist (the crane's reference √(2+√2)/4 ≈ 0.462

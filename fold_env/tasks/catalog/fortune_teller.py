@@ -4,8 +4,9 @@ Source: the traditional fortune teller (models.md S10): precrease both diagonals
 the four corners to the centre (blintz); turn over; valley the four corners of the smaller
 square to the centre again (through two layers each); precrease the small square's two
 book folds. 13 steps, ops Pc, V, TO. The diagrams end by pushing the four square flaps
-together and the fingers into the pockets; Level-0 has no partial angles yet, so the target
-is the flat-folded model before that 3-D step.
+together and the fingers into the pockets (every crease part-way at once; Level-0's partial
+angles open one fold at a time, docs/ops.md), so the target is the flat-folded model before
+that 3-D step.
 
 Parameters: ``inset1`` — how far short of the centre the first blintz brings the corners
 (the crease x + y = 1/2 − inset1 at corner (0, 0); 0 in the reference); ``inset2`` — the

@@ -5,8 +5,9 @@ Source: the traditional kabuto (models.md S5): valley the diagonal (corner (1,1)
 front flap points up to the top point; valley each point down-outward as a horn along a
 line from the square's centre; valley the front bottom point up, then the brim up again
 along the centre line; mountain the back bottom point up behind. 10 steps, ops V and M.
-The diagrams end by opening the helmet from below; Level-0 has no partial angles yet, so
-the target is the flat-folded helmet before that 3-D step.
+The diagrams end by opening the helmet from below (its layers spread apart, not one flap
+turned about one line as Level-0's partial angles do), so the target is the flat-folded
+helmet before that 3-D step.
 
 Parameters: ``horn`` — the horns' angle away from the reference's 22.5° to the vertical
 (degrees; positive turns them up towards the crown); ``brim`` — where the front point's first fold

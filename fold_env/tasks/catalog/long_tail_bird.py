@@ -14,8 +14,8 @@ folds), TO, V ×2, M ×2, IR ×3. Unlike the crane (both lower flaps narrowed, w
 the flapping bird (neither narrowed, no head shaping of a narrowed neck, wings up), the
 two lower flaps differ — a thin neck with a head against a wide tail — and the wings are
 folded down, so the silhouette is a long-tailed bird (a pheasant- or magpie-like shape).
-Flat: the diagrams would spread the wings in 3-D afterwards; Level-0 has no partial
-angles, so the target is the flat bird.
+Flat: the diagrams would spread both wings in 3-D afterwards (two open folds at once;
+Level-0's partial angles open one), so the target is the flat bird.
 
 Parameters: ``neck`` — where the neck's reverse-fold line crosses the narrowed edge, as
 the distance along it from the waist (the crane's reference √(2+√2)/4 ≈ 0.462 puts the
