@@ -3,8 +3,11 @@
     python scripts/make_ops_figures.py   # writes docs/img/ops/*.png
 
 Each figure: the crease pattern after the step (changed creases highlighted), the
-folded state before, and the folded state after. The partial-angle figure shows its 3-D
-state through the offscreen renderer (token mode: line mode has no partial angles).
+folded state before, and the folded state after. Line folds and the compound folds are
+drawn from their line-mode canonical cases (a compound fold is a line-mode collapse of the
+listed precreased creases, which the token ops reproduce: tests/sim/test_completion.py);
+``unfold`` and the partial angle are token steps (line mode has neither). The partial-angle
+figure shows its 3-D state through the offscreen renderer.
 """
 
 from __future__ import annotations
@@ -22,6 +25,7 @@ from fold_env.render.folded2d import plot_folded
 from fold_env.sim.level0 import Level0Sim
 from fold_env.sim.program import LineStep as S
 from fold_env.sim.program import run_line_program
+from fold_env.tasks.catalog import _bases, house
 
 OUT = Path(__file__).resolve().parent.parent / "docs" / "img" / "ops"
 
@@ -47,6 +51,23 @@ CASES = {
     ),
     "turn_over": ([HALF], S("turn_over")),
     "rotate": ([HALF], S("rotate", angle=90)),
+}
+
+
+def _split(steps: list[S]) -> tuple[list[S], S]:
+    return steps[:-1], steps[-1]
+
+
+_HOUSE = house.program({"door": 0.25, "fold": 0.5, "centre": True})
+_BIRD = _bases.bird_base()
+_PETAL = next(k for k, st in enumerate(_BIRD) if st.op == "collapse" and k > 4)
+#: Compound folds: the canonical case of each op (docs/ops.md), its last step drawn.
+COMPOUND = {
+    "collapse": _split([*_bases.PRECREASES, _bases.PRELIMINARY]),
+    "squash": _split(_HOUSE[: next(k for k, st in enumerate(_HOUSE) if st.op == "collapse") + 1]),
+    "petal": _split(_BIRD[: _PETAL + 1]),
+    "rabbit_ear": _split(_bases.kite_rabbit_ear()),
+    "sink": _split(_bases.preliminary_sink(0.15)),
 }
 
 
@@ -78,10 +99,31 @@ def partial_figure() -> None:
     print(f"wrote {OUT / 'partial_angle.png'}")
 
 
+def unfold_figure() -> None:
+    """Token ``unfold`` of the square's folded diagonal: back to the flat sheet, the crease
+    remembered (ρ = 1, drawn as a precrease)."""
+    run = run_line_program([CASES["valley"][1]])
+    state = run.final
+    e = int(np.flatnonzero(np.abs(state.alpha) == 180.0)[0])
+    res = Level0Sim().step(state.cp, state, f"unfold e{e} left flap -")
+    assert res.valid, res.info
+    fig, axes = plt.subplots(1, 3, figsize=(9, 3), dpi=90)
+    plot_cp(
+        crease_label(res.next_state), axes[0], highlight_edges=[e], title="crease pattern after"
+    )
+    plot_folded(state, axes[1], title="before")
+    plot_folded(res.next_state, axes[2], title="after")
+    fig.suptitle("unfold")
+    fig.savefig(OUT / "unfold.png", bbox_inches="tight")
+    plt.close(fig)
+    print(f"wrote {OUT / 'unfold.png'}")
+
+
 def main() -> None:
     OUT.mkdir(parents=True, exist_ok=True)
     partial_figure()
-    for name, (setup, step) in CASES.items():
+    unfold_figure()
+    for name, (setup, step) in {**CASES, **COMPOUND}.items():
         run = run_line_program([*setup, step], sim=Level0Sim())
         assert run.valid, (name, run.results[-1].info)
         before, after = run.states[-2], run.states[-1]

@@ -54,7 +54,7 @@ from .state import FoldState
 #: Reverse folds are tried after the simple folds (their token form is the same).
 _REVERSE_OPS = ("inside_reverse", "outside_reverse")
 
-__all__ = ["GroundedProgram", "GroundingError", "ground_program"]
+__all__ = ["GroundedProgram", "GroundingError", "ground_program", "target_states"]
 
 
 class GroundingError(ValueError):
@@ -109,18 +109,25 @@ def _same(a: FoldState, b: FoldState) -> bool:
     return a.evolve(t=0).key == b.evolve(t=0).key
 
 
-def ground_program(run: ProgramRun, *, sim: Level0Sim | None = None) -> GroundedProgram:
-    """Ground a valid line-mode run on its final canonical crease pattern."""
+def target_states(run: ProgramRun) -> tuple[CreasePattern, list[FoldState]]:
+    """Step 1 of grounding: the final canonical CP G* (labelled with the final state's
+    creases) and every state of the run refined onto it, s*_0 … s*_T. Tests use it to
+    check one token step against its line-mode step where earlier steps do not ground."""
     from .episode import refine_state
 
     if not run.valid:
         raise GroundingError(run.failed_step or 0, "the run has an invalid step")
-    sim = sim or Level0Sim()
     # The final CP carries the creases the program made, with their final labels.
     last = run.final
     final = last.cp.replace(edges_assignment=last.z.tolist(), edges_foldAngle=last.alpha)
     canon, m = canonicalize(final)
-    targets = [_reindex(refine_state(s, final), canon, m) for s in run.states]
+    return canon, [_reindex(refine_state(s, final), canon, m) for s in run.states]
+
+
+def ground_program(run: ProgramRun, *, sim: Level0Sim | None = None) -> GroundedProgram:
+    """Ground a valid line-mode run on its final canonical crease pattern."""
+    canon, targets = target_states(run)
+    sim = sim or Level0Sim()
     actions: list[FoldAction] = []
     step_of: list[int] = []
     state = targets[0]

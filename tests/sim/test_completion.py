@@ -17,11 +17,11 @@ from test_compound import BIRD_BASE, PRECREASES, PRELIMINARY
 from test_linefold import REFERENCE, final_cp
 from test_reverse import crane_steps, edge_between
 
-from fold_env.cp import load
+from fold_env.cp import CreasePattern, load
 from fold_env.sim.actions import FoldAction, Op, Side
 from fold_env.sim.completion import SearchLimits, changes_between, complete
 from fold_env.sim.compound import refold
-from fold_env.sim.ground import GroundedProgram, ground_program
+from fold_env.sim.ground import GroundedProgram, ground_program, target_states
 from fold_env.sim.level0 import Level0Sim
 from fold_env.sim.program import LineStep as S
 from fold_env.sim.program import run_line_program
@@ -189,6 +189,82 @@ def test_token_petal_fold_of_the_bird_base(bird: GroundedProgram) -> None:
     assert r.valid and r.next_state == target.evolve(t=before.t + 1)
     change = changes_between(before, target.alpha)
     assert len(change.folds) == 6 and len(change.unfolds) == 2 and not change.flips
+
+
+# ----------------------------------------------------------------------------- rabbit ear
+SIDES = ("left", "right")
+
+
+def _one_step_on_the_final_cp(steps: list[S]) -> tuple[CreasePattern, FoldState, FoldState]:
+    """The final canonical CP of a line program and its last step's start and end states
+    refined onto it (z₀ = the program's last labels)."""
+    run = run_line_program(steps)
+    assert run.valid, run.results[-1].info
+    cp, targets = target_states(run)
+    return cp, targets[-2], targets[-1]
+
+
+def _paper_edge(cp: CreasePattern, p: tuple[float, float], q: tuple[float, float]) -> int:
+    from fold_env.sim.compound import edges_on_segment
+
+    (e,) = edges_on_segment(FoldState.initial(cp), p, q).tolist()
+    return e
+
+
+def test_token_rabbit_ear_of_a_kite() -> None:
+    # The canonical case of docs/ops.md: the triangle's three bisectors fold M and the
+    # spine V at the incentre, nothing else changes, and the token reproduces the
+    # line-mode collapse exactly (every face's isometry, the layer order).
+    from fold_env.tasks.catalog._bases import R2, kite_rabbit_ear
+
+    cp, before, target = _one_step_on_the_final_cp(kite_rabbit_ear())
+    a = 1 - R2 / 2
+    seed = _paper_edge(cp, (0, 1), (a, a))  # the kite line from (0,1) to the incentre
+    results = [Level0Sim().step(cp, before, f"rabbit_ear e{seed} {side} all -") for side in SIDES]
+    hits = [r for r in results if r.valid and r.next_state == target.evolve(t=before.t + 1)]
+    assert len(hits) == 1
+    r = hits[0]
+    ear = {
+        _paper_edge(cp, p, (a, a)): v for p, v in (((0, 0), -180), ((1, 0), -180), ((0, 1), -180))
+    }
+    ear[_paper_edge(cp, (a, 0), (a, a))] = 180
+    assert sorted(np.flatnonzero(r.mask).tolist()) == sorted(ear)
+    assert {e: float(r.next_state.alpha[e]) for e in ear} == ear
+    change = changes_between(before, r.next_state.alpha)
+    assert len(change.folds) == 4 and change.folds_share_vertex and not change.unfolds
+    assert verify_state(r.next_state).valid
+    # The same ear with its creases never precreased: rabbit_ear may fold new creases
+    # to the pattern's sense (collapse may not), and ends on the same crease angles.
+    blank = FoldState.initial(cp)
+    side = SIDES[results.index(r)]
+    fresh = Level0Sim().step(cp, blank, f"rabbit_ear e{seed} {side} all -")
+    assert fresh.valid and np.array_equal(fresh.next_state.alpha, target.alpha)
+    refused = Level0Sim().step(cp, blank, f"collapse e{seed} left all -")
+    assert not refused.valid and refused.reason is Reason.PRECONDITION
+
+
+# ----------------------------------------------------------------------------- sink
+def test_token_open_sink_of_the_preliminary_base_point() -> None:
+    # The canonical case of docs/ops.md: seeded on a piece of the precreased ring, the
+    # sink folds the ring's 8 pieces M and flips the 6 folded creases inside it; the flat
+    # diagonal stays flat. (Grounding the whole program stops earlier: with the midlines'
+    # inner pieces V on the final CP the preliminary base is not the cheapest completion.)
+    from fold_env.tasks.catalog._bases import R2, preliminary_sink
+
+    depth = 0.15
+    cp, before, target = _one_step_on_the_final_cp(preliminary_sink(depth))
+    ring_piece = ((0.5 + depth * R2, 0.5), (0.5 + depth / R2, 0.5 + depth / R2))
+    seed = _paper_edge(cp, *ring_piece)
+    results = [Level0Sim().step(cp, before, f"sink e{seed} {side} all -") for side in SIDES]
+    hits = [r for r in results if r.valid and r.next_state == target.evolve(t=before.t + 1)]
+    assert len(hits) == 1
+    r = hits[0]
+    change = changes_between(before, r.next_state.alpha)
+    assert len(change.folds) == 8 and len(change.flips) == 6 and not change.unfolds
+    assert all(r.next_state.alpha[e] == -180.0 for e in change.folds)
+    inside = list(change.flips)
+    assert (np.sign(r.next_state.alpha[inside]) == -np.sign(before.alpha[inside])).all()
+    assert verify_state(r.next_state).valid
 
 
 # ----------------------------------------------------------------------------- squash

@@ -2,7 +2,8 @@
 
 Not a category (it defines no ``CATEGORY``): the preliminary base and the bird base of
 ``models.md`` §1a (C1), written in paper points on the unit square, as in
-``tests/sim/test_compound.py``. The bird base ends seen from the back (its last step is the
+``tests/sim/test_compound.py``, the frog base, and the canonical rabbit ear and open sink
+of ``docs/ops.md``. The bird base ends seen from the back (its last step is the
 back petal fold after a turn over); categories that go on from the front turn it over.
 """
 
@@ -22,7 +23,9 @@ __all__ = [
     "bird_base",
     "frog_base_program",
     "frog_petal",
+    "kite_rabbit_ear",
     "petal",
+    "preliminary_sink",
     "squash",
 ]
 
@@ -222,3 +225,69 @@ def frog_base_program() -> list[S]:
 
 
 FROG_BASE: tuple[S, ...] = tuple(frog_base_program())
+
+
+def kite_rabbit_ear() -> list[S]:
+    """A rabbit ear of the square's triangle (0,0), (1,0), (0,1) — the kite corner of the
+    fish base, one ear only (``docs/ops.md``, rabbit ear's canonical case).
+
+    Precrease the diagonal (0,0)–(1,1) and the kite lines from (1,0) and (0,1) (each edge
+    there onto the axis (1,0)–(0,1)); they meet the diagonal at the triangle's incentre
+    I = (1 − √2/2, 1 − √2/2). Precrease the ear's spine x = 1 − √2/2 (I is its foot's
+    perpendicular). Collapse: the three bisectors I–(0,0), I–(1,0), I–(0,1) fold M and the
+    spine's lower piece (1 − √2/2, 0)–I folds V; the sheet beyond the two kite lines (the
+    half towards (1,1), cut only by the flat diagonal) stays, the regions between the kite
+    lines and the edges at (0,0) fold onto it and the ear lies flat along the spine.
+    """
+    a, t = 1 - R2 / 2, R2 - 1  # incentre coordinate; tan 22.5°
+    inc = (a, a)
+    return [
+        S("precrease", ((0, 0), (1, 1)), moving=(1, 0), note="diagonal"),
+        S("precrease", ((1, 0), (0, t)), moving=(0, 0), note="kite line"),
+        S("precrease", ((0, 1), (t, 0)), moving=(0, 0), note="kite line"),
+        S("precrease", ((a, 0), (a, 1)), moving=(0, 0.5), note="ear spine"),
+        S(
+            "collapse",
+            creases=(
+                ((a, 0), inc, "V"),
+                ((0, 0), inc, "M"),
+                ((0, 1), inc, "M"),
+                ((1, 0), inc, "M"),
+            ),
+            hold=(0.6, 0.3),
+            note="rabbit ear",
+        ),
+    ]
+
+
+def preliminary_sink(depth: float) -> list[S]:
+    """Open-sink the closed point of the preliminary base ``depth`` deep (``docs/ops.md``,
+    sink's canonical case).
+
+    The preliminary base (``PRECREASES``, ``PRELIMINARY``); precrease the line across its
+    closed point (the paper centre C) ``depth`` below the tip through every layer — on the
+    paper the diamond through the diagonal points at ``depth`` from C and the midline
+    points at ``depth``·√2; then the sink: the diamond's 8 pieces fold M and every folded
+    crease inside it flips (the midline pieces M → V, the V diagonal's pieces V → M; the
+    flat diagonal's pieces stay flat), so the point goes inside between the layers.
+    """
+    c = np.array([0.5, 0.5])
+    mids = [c + depth * R2 * np.array(d, float) for d in ((1, 0), (0, 1), (-1, 0), (0, -1))]
+    diags = [c + depth / R2 * np.array(d, float) for d in ((1, 1), (-1, 1), (-1, -1), (1, -1))]
+
+    def pt(v: np.ndarray) -> Point:
+        return (float(v[0]), float(v[1]))
+
+    ring = []
+    for k in range(4):
+        ring += [(pt(mids[k]), pt(diags[k]), "M"), (pt(diags[k]), pt(mids[(k + 1) % 4]), "M")]
+    centre = (0.5, 0.5)
+    inside = [(centre, pt(m), "V") for m in mids]  # the midlines' pieces, M before
+    inside += [(centre, pt(diags[1]), "M"), (centre, pt(diags[3]), "M")]  # the V diagonal's
+    near = pt(c + depth * np.array([0.3, 0.05]))  # a point of the sunk tip, off every crease
+    return [
+        *PRECREASES,
+        PRELIMINARY,
+        S("precrease", (pt(mids[0]), pt(diags[0])), moving=near, note="sink line"),
+        S("collapse", creases=(*ring, *inside), hold=(0.3, 0.1), note="open sink"),
+    ]
