@@ -9,8 +9,9 @@ flaps — unnarrowed, unlike the crane — up and out between the wings along a 
 hinge centre (neck and tail), and inside reverse fold the neck's tip (head). Ops: Pc ×9,
 collapse ×3 (preliminary base, two petal folds), TO ×2, IR ×3.
 
-The diagram's last step curves the wings and pulls the tail to flap them (3-D, partial
-angles: Level-0 has none), so the target is the flat bird before that shaping.
+The diagram's last step curves the wings and pulls the tail to flap them (3-D: the wings
+bend, which no rigid partial fold of one flap about one line — Level-0's partial angles —
+expresses), so the target is the flat bird before that shaping.
 
 Parameters: ``neck`` and ``tail`` — the angle between each raised flap and the body's
 axis (degrees; 45° puts them where the crane's neck goes); ``head`` — how far from the
