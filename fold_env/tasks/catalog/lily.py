@@ -22,7 +22,7 @@ there; folding along creases that already exist needs no split and is accepted. 
 rays stay flat (F) wherever they are not folded.
 
 Flat stage only, stated plainly: the diagram's last step curls the petals (cylindrical
-bending, no creases; Level-0 has no bent or partially folded paper), so the target is the
+bending, no creases; Level-0 has no bent paper), so the target is the
 flat lily just before the curl.
 
 Parameters: ``petal`` — where the petals are folded down, as the distance of the fold from
