@@ -141,23 +141,21 @@ class Level0Sim:
     def _line_op(
         self, cp: CreasePattern, state: FoldState, act: FoldAction, t0: float
     ) -> StepResult:
+        # Only valley, mountain and precrease have an angle slot (actions._SLOTS).
         partial = act.angle is not None and act.angle != 180.0
-        if partial and act.op not in (Op.VALLEY, Op.MOUNTAIN):
-            return self._invalid(
-                state,
-                Reason.UNSUPPORTED,
-                Attribution(
-                    edges=(int(act.edge),),  # type: ignore[arg-type]
-                    message=f"{act.op} takes angle 180 only (partial angles: valley, mountain)",
-                ),
-                t0,
-            )
         fold = self._line_fold(cp, state, act)
         if isinstance(fold, tuple) and isinstance(fold[0], Reason):
             return self._invalid(state, fold[0], fold[1], t0)
         out, n, d, moving_side, towards = fold  # type: ignore[misc]
         if partial:
-            return self._open_fold(state, out, n, d, moving_side, towards, act, t0)
+            res = self._open_fold(state, out, n, d, moving_side, towards, act, t0)
+            if act.op is Op.PRECREASE and res.valid:
+                # Swung to the angle (checked in 3-D like the valley) and back: the paper
+                # and its layers are as before; the hinges remember how far they went.
+                rho = state.rho.copy()
+                rho[out.hinges] = np.maximum(rho[out.hinges], float(act.angle) / 180.0)
+                return self._valid(state, state.evolve(rho=rho, t=state.t + 1), out, t0)
+            return res
         if act.op in _REVERSE:
             return self._valid(state, out.state, out, t0)
         return self._valid(state, _next_state(state, state, out, act.op is Op.PRECREASE), out, t0)

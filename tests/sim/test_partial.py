@@ -173,14 +173,38 @@ def test_flap_under_a_layer_that_covers_the_hinge_blocks_a_valley(half) -> None:
 
 
 def test_partial_needs_the_flat_fold_to_be_valid(half) -> None:  # type: ignore[no-untyped-def]
-    cp, s0, e = half
+    cp, s0, _ = half
     outline = int(np.flatnonzero(cp.edges_is_boundary)[0])
     for a in (22.5, 90.0, 157.5):
         r = SIM.step(cp, s0, act("valley", outline, angle=a))
         assert not r.valid and r.reason is Reason.EDGE_NOT_CREASE and r.next_state is s0
-    # precrease takes 180 only
+    for a in (22.5, 90.0):
+        r = SIM.step(cp, s0, act("precrease", outline, angle=a))
+        assert not r.valid and r.reason is Reason.EDGE_NOT_CREASE and r.next_state is s0
+
+
+def test_partial_precrease_swings_to_the_angle_and_back(half) -> None:  # type: ignore[no-untyped-def]
+    """A precrease at a partial angle: the valley's swing to that angle, checked the same
+    way, then back; the paper, its layers and α are as before, the hinge remembers the
+    angle (ρ = angle / 180, never lowered)."""
+    cp, s0, e = half
     r = SIM.step(cp, s0, act("precrease", e, angle=90))
-    assert r.reason is Reason.UNSUPPORTED and r.next_state is s0
+    assert r.valid and r.reason is Reason.OK
+    s = r.next_state
+    assert s.is_flat and s.t == 1 and s.rho[e] == 0.5
+    assert r.mask.tolist() == [k == e for k in range(cp.n_edges)]
+    assert s.evolve(rho=s0.rho, t=0) == s0  # geometry, α and layer order unchanged
+    assert verify_state(s).valid
+    deeper = SIM.step(cp, s, act("precrease", e, angle=157.5)).next_state
+    assert deeper.rho[e] == 157.5 / 180.0
+    full = SIM.step(cp, deeper, act("precrease", e)).next_state
+    assert full.rho[e] == 1.0
+    again = SIM.step(cp, full, act("precrease", e, angle=45))
+    assert again.valid and again.next_state.rho[e] == 1.0 and not again.mask.any()
+    # a folded seed cannot be precreased, at any angle
+    folded = SIM.step(cp, s0, act("valley", e)).next_state
+    r = SIM.step(cp, folded, act("precrease", e, angle=90))
+    assert not r.valid and r.reason is Reason.PRECONDITION and r.next_state is folded
 
 
 # ----------------------------------------------------------------------------- from 3-D

@@ -126,7 +126,8 @@ class OrigamiEnv(gym.Env):
     * v0: first release (Level-0 flat ops: valley, mountain, precrease, unfold,
       inside/outside reverse, the compound ops collapse, squash, petal, rabbit_ear and sink
       with scope ``all`` (scope ``flap`` answers ``unsupported``), turn_over, rotate, stop;
-      partial angles answer ``unsupported``).
+      partial angles 22.5 … 157.5° for valley, mountain (3-D states) and precrease, the
+      other ops answer ``unsupported`` at a partial angle).
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array", "ansi"], "render_fps": 4}

@@ -15,7 +15,7 @@ affordable:
 * cheap rejections first, by the meaning of two reason codes: an outline edge is never a
   seed crease (``edge_not_crease``), and an (op, side, scope, angle) the simulator answers
   ``unsupported`` once ("not available in this simulator version": a compound op's
-  ``flap`` scope, a precrease at a partial angle) is unavailable for every seed;
+  ``flap`` scope, a reverse fold at a partial angle) is unavailable for every seed;
 * actions that are *provably identical* are evaluated once (on flat states; a 3-D state
   runs the simulator for each action, most answer ``not_flat`` at once). A flat
   ``valley`` / ``mountain`` / ``precrease`` at an angle is
@@ -23,7 +23,7 @@ affordable:
   set, angle; a partial angle moves the 180° fold's faces), and its steps 1-3
   (:func:`~fold_env.sim.linefold.select_moving`, cheap) give the moving set: seeds on the
   same folded line whose moving sets agree (``all`` and ``flap`` often do) fold the same,
-  and a precrease of a flat seed is valid iff the valley it mirrors is; steps 1-3 that
+  and a precrease of a flat seed is valid iff the valley it mirrors (same angle) is; steps 1-3 that
   already refuse answer without the layer solver. Lines are compared after normalizing
   their sign, to 1e-11 of the CP's scale (far below the simulator's own 1e-9 on-line
   tolerance); ``tests/envs/test_masks.py`` checks every mask against brute force;
@@ -190,11 +190,7 @@ class MaskComputer:
                 if unsupported.get((act.op, act.side, act.scope, act.angle)):
                     # The simulator does not offer this op (at this angle) at all.
                     continue
-                if (
-                    act.op in _LINE_GROUP_OPS
-                    and state.is_flat
-                    and (act.angle == 180.0 or act.op is not Op.PRECREASE)
-                ):
+                if act.op in _LINE_GROUP_OPS and state.is_flat:
                     if act.op is Op.PRECREASE and state.alpha[act.edge] != 0.0:
                         gkey = None  # the simulator's own precondition answers (cheaply)
                     else:
