@@ -253,17 +253,25 @@ def test_token_open_sink_of_the_preliminary_base_point() -> None:
 
     depth = 0.15
     cp, before, target = _one_step_on_the_final_cp(preliminary_sink(depth))
-    ring_piece = ((0.5 + depth * R2, 0.5), (0.5 + depth / R2, 0.5 + depth / R2))
-    seed = _paper_edge(cp, *ring_piece)
+    c = np.array([0.5, 0.5])
+    mids = [tuple(c + depth * R2 * np.array(d)) for d in ((1, 0), (0, 1), (-1, 0), (0, -1))]
+    diags = [tuple(c + depth / R2 * np.array(d)) for d in ((1, 1), (-1, 1), (-1, -1), (1, -1))]
+    ring = {_paper_edge(cp, mids[k], diags[k]) for k in range(4)}
+    ring |= {_paper_edge(cp, diags[k], mids[(k + 1) % 4]) for k in range(4)}
+    seed = _paper_edge(cp, mids[0], diags[0])
     results = [Level0Sim().step(cp, before, f"sink e{seed} {side} all -") for side in SIDES]
     hits = [r for r in results if r.valid and r.next_state == target.evolve(t=before.t + 1)]
     assert len(hits) == 1
     r = hits[0]
     change = changes_between(before, r.next_state.alpha)
-    assert len(change.folds) == 8 and len(change.flips) == 6 and not change.unfolds
-    assert all(r.next_state.alpha[e] == -180.0 for e in change.folds)
-    inside = list(change.flips)
-    assert (np.sign(r.next_state.alpha[inside]) == -np.sign(before.alpha[inside])).all()
+    assert set(change.folds) == ring and not change.unfolds
+    assert all(r.next_state.alpha[e] == -180.0 for e in ring)
+    # the flips: the four midline pieces and the V diagonal's two inside the ring; the
+    # flat diagonal's pieces inside it stay flat
+    inner = {_paper_edge(cp, (0.5, 0.5), m) for m in mids}
+    inner |= {_paper_edge(cp, (0.5, 0.5), diags[k]) for k in (1, 3)}
+    assert set(change.flips) == inner
+    assert [r.next_state.alpha[_paper_edge(cp, (0.5, 0.5), diags[k])] for k in (0, 2)] == [0, 0]
     assert verify_state(r.next_state).valid
 
 
