@@ -15,7 +15,7 @@ The semantics and the reasons are in ``docs/ops.md`` ("Partial angles") and
    through S. This is how a flap lifted from under a stationary layer is caught, also
    near the hinge: a stationary face above the flap that covers part of the hinge region
    overlaps the flap, so it blocks a valley.
-2. *Exact 3-D crossing* at φ and at every 22.5° bin below it: every moving face against
+2. *Exact 3-D crossing* for φ = θ and every 22.5° bin below it: every moving face against
    every stationary face (pairs inside M move rigidly, pairs outside M stay coplanar and
    ordered), boxes first, then for the candidates (numpy, vectorized over pairs) the open
    convex polygons are tested: each polygon that strictly straddles the other's plane
@@ -24,6 +24,12 @@ The semantics and the reasons are in ``docs/ops.md`` ("Partial angles") and
    :data:`OVERLAP_RTOL`. Faces that only touch — along the hinge, at a shared vertex, an
    edge resting on a face — have no overlap of open chords, so they pass by construction.
    Coplanar pairs (only at 0° and 180°) are the layer order's business.
+   *One evaluation covers every bin*: the stationary faces lie in the base plane, the
+   moving ones in that plane turned about L, and for 0 < φ < 180° the two planes meet in
+   L itself, whose points the rotation does not move. So each pair's common line is L and
+   its two chords are the faces' own intersections with L, the same at every φ: the test
+   is computed once, at the first bin (the angle a failure reports), instead of once per
+   bin with the same outcome.
 
 Tolerances are relative to the crease pattern's scale: :data:`PLANE_RTOL` (a corner that
 close to a plane lies on it), :data:`OVERLAP_RTOL` (an overlap of chords up to that long
@@ -215,13 +221,14 @@ def check_open_fold(
     fa = np.repeat(mov, len(fix))
     fb = np.tile(fix, len(mov))
     angles = [a for a in PARTIAL_BINS if a < angle] + [float(angle)] if bins else [float(angle)]
-    tol = OVERLAP_RTOL * base.cp.scale
-    for a in angles:
-        rot, trans = rigid_poses(base, moving, point, axis, a)
-        depth = crossing_pairs(base.cp, rot, trans, fa, fb)
-        hit = np.flatnonzero(depth > tol)
-        if len(hit):
-            return Intersection("crossing", int(fa[hit[0]]), int(fb[hit[0]]), float(a))
+    # The crossing test's outcome is the same at every angle in (0°, 180°) (module
+    # docstring, 2.): evaluated at the first angle, it decides them all.
+    a = angles[0]
+    rot, trans = rigid_poses(base, moving, point, axis, a)
+    depth = crossing_pairs(base.cp, rot, trans, fa, fb)
+    hit = np.flatnonzero(depth > OVERLAP_RTOL * base.cp.scale)
+    if len(hit):
+        return Intersection("crossing", int(fa[hit[0]]), int(fb[hit[0]]), float(a))
     return None
 
 

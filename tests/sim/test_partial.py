@@ -494,6 +494,27 @@ def rigid_motions(draw):  # type: ignore[no-untyped-def]
     return base, moving, point, axis, draw(st.sampled_from(PARTIAL_BINS))
 
 
+@prop_settings(40)
+@given(rigid_motions())
+def test_crossing_outcome_is_the_same_at_every_bin(motion) -> None:  # type: ignore[no-untyped-def]
+    """Why check_open_fold evaluates the crossing test once: for a flat base and any
+    rigid rotation of some of its faces about a line of the model plane, every pair's
+    outcome is the same at every angle in (0°, 180°) (partial.py's docstring, 2.), even
+    when the moving faces straddle the line and do cross the others."""
+    base, moving, point, axis, _ = motion
+    fa = np.repeat(np.flatnonzero(moving), (~moving).sum())
+    fb = np.tile(np.flatnonzero(~moving), moving.sum())
+    tol = OVERLAP_RTOL * base.cp.scale
+    depths = [
+        crossing_pairs(base.cp, *rigid_poses(base, moving, point, axis, a), fa, fb)
+        for a in PARTIAL_BINS
+    ]
+    first = depths[0] > tol
+    for d in depths[1:]:
+        near = (np.minimum(d, depths[0]) < 1e-6) & (np.maximum(d, depths[0]) > 1e-10)
+        assert ((d > tol) == first)[~near].all()
+
+
 @prop_settings(60)
 @given(rigid_motions())
 def test_crossing_check_matches_the_reference_on_random_rigid_motions(motion) -> None:  # type: ignore[no-untyped-def]
