@@ -133,6 +133,16 @@ def main(argv: list[str] | None = None) -> int:
         f"| {ref:.3f} |"
     )
     crane_ms = ms
+    # Partial angles: a 3-D state (valley) and a soft crease (precrease), both checked in
+    # 3-D; the incremental column does not apply (the 180 fold underneath is the same).
+    for op, angle in (("valley", 90), ("valley", 157.5), ("precrease", 90)):
+        ms = time_step(
+            sim, crane, FoldState.initial(crane), f"{op} e{ec} left all {angle}", args.repeat
+        )
+        lines.append(
+            f"| crane CP, flat, fold along the diagonal at {angle}° | {crane.n_faces} | `{op}` "
+            f"| {ms:.3f} | - |"
+        )
     g10 = grid_with_diagonals(10)
     eg = edge_on(g10, (0.5, 0), (0.5, 1))
     ms, ref = time_both(g10, FoldState.initial(g10), f"valley e{eg} left all 180", args.repeat)
