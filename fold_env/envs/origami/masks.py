@@ -15,7 +15,8 @@ affordable:
 * cheap rejections first, by the meaning of two reason codes: an outline edge is never a
   seed crease (``edge_not_crease``), and an (op, side, scope, angle) the simulator answers
   ``unsupported`` once ("not available in this simulator version": a compound op's
-  ``flap`` scope, a reverse fold at a partial angle) is unavailable for every seed;
+  ``flap`` scope, a partial angle on a CP with non-convex faces) is unavailable for every
+  seed;
 * actions that are *provably identical* are evaluated once (on flat states; a 3-D state
   runs the simulator for each action, most answer ``not_flat`` at once). A flat
   ``valley`` / ``mountain`` / ``precrease`` at an angle is
@@ -23,10 +24,10 @@ affordable:
   set, angle; a partial angle moves the 180° fold's faces), and its steps 1-3
   (:func:`~fold_env.sim.linefold.select_moving`, cheap) give the moving set: seeds on the
   same folded line whose moving sets agree (``all`` and ``flap`` often do) fold the same,
-  and a precrease of a flat seed is valid iff the valley it mirrors (same angle) is; steps 1-3 that
-  already refuse answer without the layer solver. Lines are compared after normalizing
-  their sign, to 1e-11 of the CP's scale (far below the simulator's own 1e-9 on-line
-  tolerance); ``tests/envs/test_masks.py`` checks every mask against brute force;
+  and a precrease of a flat seed is valid iff the valley it mirrors (at the same angle)
+  is; steps 1-3 that already refuse answer without the layer solver. Lines are compared
+  after normalizing their sign, to 1e-11 of the CP's scale (far below the simulator's own
+  1e-9 on-line tolerance); ``tests/envs/test_masks.py`` checks every mask against brute force;
 * masks are cached per (state without its step counter, op vocabulary) in a process-wide
   LRU, as a short list of valid indices: episodes revisit states (every reset starts from
   the same unfolded sheet), and the step counter does not enter the simulator's decision.
