@@ -13,20 +13,24 @@ Choices (kept small so that it learns on 2 CPU cores in a few minutes):
 * a reverse curriculum (``--expert-starts 0.5``): half the training episodes start from a
   random state of the expert's trajectory (``env.set_state``), so the success bonus is
   met early. Without it (``--expert-starts 0``; 6-step limit, no step cost) 4,000 steps
-  ended at 0/10 successes with the greedy policy folding ~7 of 9 creases right. Evaluation always starts from the unfolded sheet.
+  ended at 0/10 successes with the greedy policy folding ~7 of 9 creases right.
+  Evaluation always starts from the unfolded sheet;
+* :class:`FlatFoldsOnly`: the partial angles masked out (a flat model needs 180° folds).
 
-Measured once on the project's 2-core CPU machine, shared with other jobs (load average
-about 5), seed 0, defaults, torch 1 thread: 8,000 steps of training took 450 s (about 18
-env steps/s, dominated by exact masks of newly visited states: ~110 ms each, cached
-after). The greedy policy then folds the dog face from the unfolded sheet in 4 folds and
-``stop`` (return 1.95), which is 10/10 evaluation episodes (a deterministic policy on one
-instance, so in effect one trajectory). It found its own program
-(valley e7, valley e3, mountain e8, mountain e12), not the reference one. The training
-success rate, with the expert-state starts, was 0.97 at 4,900 steps and 0.81 at the end.
-The uniform random valid agent: 0/10. Earlier settings failed: lr 3e-4, γ 0.99 and batch
-64 gave 0/10 after 6,000 steps with the same curriculum.
+Measured on the project's 2-core CPU machine (shared, noisy), seed 0, defaults, torch 1
+thread, after partial angles landed: 8,000 steps of training took 219 s (about 37 env
+steps/s, dominated by exact masks of newly visited states, cached after). The greedy
+policy then folds the dog face from the unfolded sheet in 4 folds and ``stop`` (return
+1.95), which is 10/10 evaluation episodes (a deterministic policy on one instance, so in
+effect one trajectory). It found its own program (valley e7, valley e3, mountain e8,
+mountain e12), not the reference one. The same run with every angle allowed (no
+``FlatFoldsOnly``) ended at 0/10 after 687 s: the greedy policy re-opened a valley at
+22.5° until the time limit. The uniform random valid agent: 0/10. Before partial angles
+existed, 8,000 steps took 450 s for the same 10/10 (training success with the expert
+starts 0.97 at 4,900 steps, 0.81 at the end); earlier settings failed (lr 3e-4, γ 0.99
+and batch 64: 0/10 after 6,000 steps with the same curriculum).
 
-    python examples/train_maskable_ppo.py [--timesteps 6000] [--seed 0] [--instance ID]
+    python examples/train_maskable_ppo.py [--timesteps 8000] [--seed 0] [--instance ID]
 """
 
 from __future__ import annotations
@@ -71,6 +75,23 @@ class ExpertStateStarts(gym.Wrapper):
         return self.env.action_masks()
 
 
+class FlatFoldsOnly(gym.Wrapper):
+    """Masks out the partial angles (22.5 … 157.5°): the dog face is a flat model, and a
+    policy that may open a fold part-way can stall in 3-D states (re-opening the same fold
+    at the same angle is valid and changes nothing), which it did: 0/10 after 8,000 steps
+    with every angle allowed. Only the 180° folds and ``stop`` stay."""
+
+    def __init__(self, env: gym.Env) -> None:
+        super().__init__(env)
+        table = env.table
+        self._flat = np.array(
+            [table.action(k).angle in (None, 180.0) for k in range(len(table))], dtype=bool
+        )
+
+    def action_masks(self):
+        return self.env.action_masks() & self._flat
+
+
 def make_env(instance: str, rollout: int, p_expert_start: float = 0.0) -> gym.Env:
     env = gym.make(
         "Origami-v0",
@@ -82,7 +103,7 @@ def make_env(instance: str, rollout: int, p_expert_start: float = 0.0) -> gym.En
         horizon=8,
         reward={"step_cost": 0.01},
     )
-    env = JointDiscreteActions(env, rollout_size=rollout)
+    env = FlatFoldsOnly(JointDiscreteActions(env, rollout_size=rollout))
     return ExpertStateStarts(env, p_expert_start) if p_expert_start > 0 else env
 
 
