@@ -147,18 +147,16 @@ class Level0Sim:
         if isinstance(fold, tuple) and isinstance(fold[0], Reason):
             return self._invalid(state, fold[0], fold[1], t0)
         out, n, d, moving_side, towards = fold  # type: ignore[misc]
+        depth = _precrease_depth(act)
         if partial:
             res = self._open_fold(state, out, n, d, moving_side, towards, act, t0)
-            if act.op is Op.PRECREASE and res.valid:
-                # Swung to the angle (checked in 3-D like the valley) and back: the paper
-                # and its layers are as before; the hinges remember how far they went.
-                rho = state.rho.copy()
-                rho[out.hinges] = np.maximum(rho[out.hinges], float(act.angle) / 180.0)
-                return self._valid(state, state.evolve(rho=rho, t=state.t + 1), out, t0)
-            return res
+            if depth is None or not res.valid:
+                return res
+            # A precrease swung to the angle (checked in 3-D like the valley) and back.
+            return self._valid(state, _next_state(state, state, out, depth), out, t0)
         if act.op in _REVERSE:
             return self._valid(state, out.state, out, t0)
-        return self._valid(state, _next_state(state, state, out, act.op is Op.PRECREASE), out, t0)
+        return self._valid(state, _next_state(state, state, out, depth), out, t0)
 
     def _line_fold(
         self, cp: CreasePattern, state: FoldState, act: FoldAction
@@ -507,18 +505,27 @@ class Level0Sim:
         if not out.valid:
             return self._invalid(state, out.reason, out.attribution, t0)
         assert out.state is not None and out.hinges is not None
-        return self._valid(state, _next_state(state, split_state, out, op == "precrease"), out, t0)
+        depth = 1.0 if op == "precrease" else None
+        return self._valid(state, _next_state(state, split_state, out, depth), out, t0)
+
+
+def _precrease_depth(act: FoldAction) -> float | None:
+    """How far a precrease creases its hinges (ρ, 1 at 180°); None for other ops."""
+    if act.op is not Op.PRECREASE:
+        return None
+    return 1.0 if act.angle is None else float(act.angle) / 180.0
 
 
 def _next_state(
-    state: FoldState, base: FoldState, out: LineFoldOutcome, precrease: bool
+    state: FoldState, base: FoldState, out: LineFoldOutcome, precrease: float | None
 ) -> FoldState:
-    """The step's result: the folded state, or for a precrease the unmoved ``base`` (the
-    state, split in line mode) with the hinge creases remembered (ρ = 1)."""
+    """The step's result: the folded state, or for a precrease of depth ``precrease`` the
+    unmoved ``base`` (the state, split in line mode) with the hinge creases remembered
+    (ρ = max(ρ, depth))."""
     assert out.state is not None and out.hinges is not None
-    if precrease:
+    if precrease is not None:
         rho = base.rho.copy()
-        rho[out.hinges] = 1.0
+        rho[out.hinges] = np.maximum(rho[out.hinges], precrease)
         return base.evolve(rho=rho, t=state.t + 1)
     return out.state.evolve(t=state.t + 1)
 

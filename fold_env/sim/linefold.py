@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import math
 import weakref
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -730,13 +731,20 @@ class _CPGeometry:
 _CP_GEOMETRY: weakref.WeakKeyDictionary[CreasePattern, _CPGeometry] = weakref.WeakKeyDictionary()
 
 
+def padded_cycles(faces_vertices: Sequence[Sequence[int]]) -> np.ndarray:
+    """``(F, K)`` vertex cycles padded by repeating the first vertex (a zero-length side,
+    harmless for projections and plane tests)."""
+    k = max((len(f) for f in faces_vertices), default=1)
+    return np.array([[*f, *[f[0]] * (k - len(f))] for f in faces_vertices], dtype=np.int64)
+
+
 def _cp_geometry(cp: CreasePattern) -> _CPGeometry:
     got = _CP_GEOMETRY.get(cp)
     if got is not None:
         return got
     k = max((len(f) for f in cp.faces_vertices), default=1)
     ef = cp.edges_faces
-    fv = np.array([[*f, *[f[0]] * (k - len(f))] for f in cp.faces_vertices], dtype=np.int64)
+    fv = padded_cycles(cp.faces_vertices)
     e0 = fv.copy()
     e1 = np.array([[*f[1:], f[0], *[f[1]] * (k - len(f))] for f in cp.faces_vertices])
     e1 = e1.astype(np.int64).reshape(len(fv), k)

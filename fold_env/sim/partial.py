@@ -45,6 +45,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..cp.pattern import CreasePattern
+from .linefold import padded_cycles
 from .state import FoldState, OpenFold, _ro, lifted_poses, rotation3d
 
 __all__ = [
@@ -102,16 +103,9 @@ def rigid_poses(
     return lifted_poses(state, moving, point, rotation3d(axis, angle))
 
 
-def _padded_cycles(cp: CreasePattern) -> np.ndarray:
-    """(F, K) vertex cycles padded by repeating the first vertex (a zero-length side)."""
-    k = max((len(f) for f in cp.faces_vertices), default=1)
-    return np.array([[*f, *[f[0]] * (k - len(f))] for f in cp.faces_vertices], dtype=np.int64)
-
-
 def faces_polygons3d(cp: CreasePattern, rot: np.ndarray, trans: np.ndarray) -> np.ndarray:
     """(F, K, 3) corners of every face posed by ``(rot, trans)`` (padded cycles)."""
-    cyc = _padded_cycles(cp)
-    xy = cp.vertices_coords[cyc]  # (F, K, 2)
+    xy = cp.vertices_coords[padded_cycles(cp.faces_vertices)]  # (F, K, 2)
     return np.einsum("fij,fkj->fki", rot[:, :, :2], xy) + trans[:, None, :]
 
 
@@ -203,15 +197,15 @@ def check_open_fold(
     axis: np.ndarray,
     towards: int,
     angle: float,
-    *,
-    bins: bool = True,
 ) -> Intersection | None:
     """The intersection check of the module docstring for the flat ``base`` with the
     faces of ``moving`` rotated about the line through ``point`` along ``axis`` (the
-    right-handed sense that lifts them towards ``towards``) by ``angle`` degrees, and
-    (``bins``) by every 22.5° bin below it. None when it passes."""
+    right-handed sense that lifts them towards ``towards``) by ``angle`` degrees and by
+    every 22.5° bin below it. None when it passes."""
     if not base.is_flat:
         raise ValueError("check_open_fold takes the flat base of an open fold")
+    if not 0.0 < angle < 180.0:
+        raise ValueError(f"an open fold's angle lies strictly between 0 and 180, not {angle}")
     moving = np.asarray(moving, dtype=bool)
     dep = _departure(base, moving, towards)
     if dep is not None:
@@ -220,10 +214,9 @@ def check_open_fold(
     fix = np.flatnonzero(~moving)
     fa = np.repeat(mov, len(fix))
     fb = np.tile(fix, len(mov))
-    angles = [a for a in PARTIAL_BINS if a < angle] + [float(angle)] if bins else [float(angle)]
     # The crossing test's outcome is the same at every angle in (0°, 180°) (module
-    # docstring, 2.): evaluated at the first angle, it decides them all.
-    a = angles[0]
+    # docstring, 2.): evaluated at the first bin, it decides them all.
+    a = min(PARTIAL_BINS[0], float(angle))
     rot, trans = rigid_poses(base, moving, point, axis, a)
     depth = crossing_pairs(base.cp, rot, trans, fa, fb)
     hit = np.flatnonzero(depth > OVERLAP_RTOL * base.cp.scale)

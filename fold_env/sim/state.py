@@ -132,23 +132,17 @@ class OpenFold:
         """Unit 3-D rotation axis: rotating by +angle about it lifts M towards ``towards``."""
         return fold_axis(self.normal, self.moving_side, self.towards)
 
-    @property
-    def signed_angle(self) -> float:
-        """The angle with the swing's sign: + towards model +z."""
-        return self.towards * self.angle
-
     def rotation(self) -> np.ndarray:
         return rotation3d(self.axis, self.angle)
 
     def with_angle(self, angle: float) -> OpenFold:
         return replace(self, angle=float(angle))
 
-    def hinge_alpha(self, angle: float | None = None) -> np.ndarray:
-        """The hinges' α at ``angle`` (default: this fold's): the dihedral angle moves
-        linearly from the base's to the 180° fold's, α₀ + (α₁₈₀ − α₀)·θ/180."""
-        th = self.angle if angle is None else angle
+    def hinge_alpha(self) -> np.ndarray:
+        """The hinges' α at this fold's angle θ: the dihedral angle moves linearly from
+        the base's to the 180° fold's, α₀ + (α₁₈₀ − α₀)·θ/180."""
         a0 = self.base_alpha[self.hinges]
-        return a0 + (self.alpha_flat - a0) * (th / 180.0)
+        return a0 + (self.alpha_flat - a0) * (self.angle / 180.0)
 
     def key_parts(self, scale: float) -> list[np.ndarray]:
         return [
