@@ -40,7 +40,7 @@ import numpy as np
 from .flat import flat_geometry
 from .linefold import LineFoldOutcome, geometry_of, layer_assignment
 from .reasons import Attribution, Reason
-from .state import FoldState
+from .state import FoldState, _mark_layers_checked
 
 __all__ = ["LABELS", "collapse", "edges_on_segment", "refold"]
 
@@ -257,6 +257,10 @@ def refold(
             )
     rho = np.maximum(state.rho, np.abs(alpha) / 180.0)  # a new crease is remembered
     new_state = moved.evolve(alpha=alpha, rho=rho, pairs=pairs, above=above)
+    if verify:
+        # pairs from the folded geometry, the order checked against every constraint (the
+        # free creases' senses follow from it): the next simple fold may build on it
+        _mark_layers_checked(new_state)
     return LineFoldOutcome(True, Reason.OK, state=new_state, moving=moving, hinges=edges)
 
 

@@ -46,7 +46,7 @@ import numpy as np
 
 from ..cp.pattern import CreasePattern
 from .linefold import padded_cycles
-from .state import FoldState, OpenFold, _ro, lifted_poses, rotation3d
+from .state import FoldState, OpenFold, _layers_checked, _ro, lifted_poses, rotation3d
 
 __all__ = [
     "OVERLAP_RTOL",
@@ -249,7 +249,7 @@ def open_fold_state(
         angle=float(angle),
         base_alpha=base.alpha,
         alpha_flat=_ro(flat.alpha[np.asarray(hinges, dtype=np.int64)].copy()),
-        base_checked=bool(base.__dict__.get("_layers_checked", False)),
+        base_checked=_layers_checked(base),
     )
     alpha = base.alpha.copy()
     alpha[of.hinges] = of.hinge_alpha()

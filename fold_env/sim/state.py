@@ -283,7 +283,27 @@ def _mark_layers_checked(state: FoldState) -> FoldState:
 
 
 def _layers_checked(state: FoldState) -> bool:
-    return bool(state.__dict__.get(_CHECKED, False))
+    got = state.__dict__.get(_CHECKED)
+    if got is None:
+        # The unfolded sheet is checked whatever made it (a loaded or re-indexed start,
+        # not only ``FoldState.initial``): the faces of a crease pattern tile the paper,
+        # so with every face at its own place and every crease flat nothing overlaps and
+        # there is no layer constraint to break.
+        got = state.__dict__[_CHECKED] = _is_unfolded_sheet(state)
+    return bool(got)
+
+
+def _is_unfolded_sheet(state: FoldState) -> bool:
+    # (a hair of tolerance: a FOLD round trip moves the transforms by rounding; faces
+    # that far from their own places overlap by far less than the layer checks' touch)
+    tol = 1e-12
+    return (
+        state.open_fold is None
+        and len(state.pairs) == 0
+        and not state.alpha.any()
+        and float(np.abs(state.faces_translation).max(initial=0.0)) <= tol * state.cp.scale
+        and float(np.abs(state.faces_matrix - np.eye(2)).max(initial=0.0)) <= tol
+    )
 
 
 def _ro(a: np.ndarray) -> np.ndarray:

@@ -260,3 +260,45 @@ def test_lines_clearly_cut_agrees_with_side_of_faces():
             )
             assert cut[e] >= clear, e  # a clear crossing is found
         assert cut.any()
+
+
+def test_layer_marks_of_loaded_starts_and_compound_results(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The incremental path builds on states known to be checked. An unfolded sheet is one
+    whatever made it (here a FOLD frame round trip, as a loaded task start is); a folded
+    state read back is not (nothing checked its order). A verified compound op's result
+    is one (its pairs are the folded geometry's and its order was checked), so the simple
+    folds after a collapse take the incremental path, with the full rebuild's results."""
+    from fold_env.sim import linefold
+    from fold_env.sim.state import _layers_checked
+    from fold_env.tasks import get_instance, list_instances
+
+    inst = get_instance(list_instances(category="waterbomb", split="train")[0])
+    cp = inst.cp
+    start = FoldState.from_fold_frame(cp, inst.start.to_fold_frame())
+    assert start == inst.start and "_layers_checked" not in start.__dict__
+    assert _layers_checked(start)
+    folded = FoldState.from_fold_frame(cp, inst.target.to_fold_frame())
+    assert len(folded.pairs) and not _layers_checked(folded)
+
+    taken: list[object] = []
+    inner = linefold._incremental_fold
+    monkeypatch.setattr(
+        linefold, "_incremental_fold", lambda *a, **k: taken.append(inner(*a, **k)) or taken[-1]
+    )
+    inc, full = Level0Sim(), Level0Sim(incremental=False)
+    state, after_compound = start, 0
+    for action in inst.actions:
+        n_before = len(taken)
+        r, ref = inc.step(cp, state, action), full.step(cp, state, action)
+        assert r.valid and ref.valid and r.next_state == ref.next_state, action
+        assert np.array_equal(r.next_state.pairs, ref.next_state.pairs), action
+        if action.op.value in ("collapse", "squash", "petal", "rabbit_ear", "sink"):
+            assert _layers_checked(r.next_state), action
+            after_compound = 1
+        elif action.op.value in ("valley", "mountain", "precrease") and len(taken) > n_before:
+            # the path taken from a checked state is the incremental one
+            assert not isinstance(taken[-1], str), (action, taken[-1])
+            after_compound += after_compound > 0
+        state = r.next_state
+    assert state == inst.target
+    assert after_compound > 1  # some simple fold came after a compound op
