@@ -52,7 +52,7 @@ from .linefold import (
 from .partial import check_open_fold, open_fold_state
 from .reasons import Attribution, Reason
 from .reverse import reverse_fold
-from .state import FoldState, _mark_layers_checked, fold_axis, view_matrix
+from .state import FoldState, OpenFold, _mark_layers_checked, fold_axis, view_matrix
 
 __all__ = ["Level0Sim", "StepResult"]
 
@@ -298,16 +298,12 @@ class Level0Sim:
             if of.base_checked:
                 _mark_layers_checked(nxt)
             return self._valid(state, nxt, None, t0)
-        if act.op in (Op.VALLEY, Op.MOUNTAIN):
+        if act.op in (Op.VALLEY, Op.MOUNTAIN) and self._on_open_line(cp, base, act, of):
             fold = self._line_fold(cp, base, replace(act, angle=180.0))
             if not (isinstance(fold, tuple) and isinstance(fold[0], Reason)):
                 out, n, d, moving_side, towards = fold  # type: ignore[misc]
                 assert out.moving is not None and out.state is not None
-                same_line = (
-                    abs(float(n @ of.normal)) > 1.0 - 1e-12
-                    and abs(float(n @ of.normal) * d - of.offset) <= ON_LINE_RTOL * cp.scale
-                )
-                if same_line and towards == of.towards and np.array_equal(out.moving, of.moving):
+                if towards == of.towards and np.array_equal(out.moving, of.moving):
                     if act.angle == 180.0:
                         return self._valid(state, out.state.evolve(t=state.t + 1), out, t0)
                     return self._open_fold(
@@ -325,6 +321,18 @@ class Level0Sim:
             ),
             t0,
         )
+
+    @staticmethod
+    def _on_open_line(cp: CreasePattern, base: FoldState, act: FoldAction, of: OpenFold) -> bool:
+        """Whether the seed edge lies on the open fold's line, the line :meth:`_line_fold`
+        would fold along (the same computation): a fold along any other line is
+        ``not_flat`` without folding the base first (most probes of a 3-D state)."""
+        _, edges_vertices, _ = _edge_lists(cp)
+        u, v = edges_vertices[int(act.edge)]  # type: ignore[arg-type]
+        vf = base.vertices_folded
+        n, d = line_through(vf[u].tolist(), vf[v].tolist())
+        c = float(n @ of.normal)
+        return abs(c) > 1.0 - 1e-12 and abs(c * d - of.offset) <= ON_LINE_RTOL * cp.scale
 
     # ------------------------------------------------------------------ results
     def _valid(

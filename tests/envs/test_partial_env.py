@@ -6,8 +6,9 @@ import numpy as np
 from test_masks import SMALL, brute_force
 
 from fold_env.envs import OrigamiEnv
-from fold_env.envs.origami.masks import MaskComputer
+from fold_env.envs.origami.masks import MaskComputer, action_table
 from fold_env.sim.actions import FoldAction, Op
+from fold_env.sim.level0 import Level0Sim
 from fold_env.sim.reasons import Reason
 from fold_env.tasks import list_instances
 
@@ -57,3 +58,16 @@ def test_masks_on_a_3d_state_are_exact_and_the_cheap_mask_contains_them() -> Non
     # unfold of the open fold, its other angles, and the view ops are offered; nothing else
     assert Op.UNFOLD in ops and Op.STOP in ops
     assert ops <= {Op.VALLEY, Op.MOUNTAIN, Op.UNFOLD, Op.STOP, Op.TURN_OVER, Op.ROTATE}
+    # the cheap candidates of a 3-D state are those ops too, unfold only of the open fold's
+    # hinges, valley / mountain only seeded on its line (what else the simulator refuses
+    # as not_flat is not probed)
+    table = action_table(env.space_spec.ops, env.task.cp.n_edges, env.space_spec.n_angles)
+    of, base = state.open_fold, state.base_state()
+    for row in sorted(cand):
+        act = table.action(row)
+        assert act.op in {Op.VALLEY, Op.MOUNTAIN, Op.UNFOLD, Op.STOP, Op.TURN_OVER, Op.ROTATE}
+        if act.op is Op.UNFOLD:
+            assert act.edge in set(of.hinges.tolist())
+        if act.op in (Op.VALLEY, Op.MOUNTAIN):
+            assert Level0Sim._on_open_line(env.task.cp, base, act, of), act
+    assert any(table.action(r).op is Op.VALLEY for r in cand)

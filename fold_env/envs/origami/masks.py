@@ -307,7 +307,11 @@ class CandidateMasker:
     * ``unfold`` of an edge that is not folded, ``precrease`` of one that is, a compound op
       that folds only precreased creases on an uncreased seed (``precondition``);
     * a scope-``all`` valley / mountain / precrease whose fold line clearly crosses a face
-      (``line_cuts_face``; :func:`~fold_env.sim.linefold.lines_clearly_cut`).
+      (``line_cuts_face``; :func:`~fold_env.sim.linefold.lines_clearly_cut`);
+    * on a 3-D state, anything but stop, turn_over, rotate, ``unfold`` of the open fold's
+      hinges and a valley / mountain seeded on the open fold's line (``not_flat``; the
+      line test here is looser than the simulator's, so it only drops actions the
+      simulator refuses).
 
     Every valid action is a candidate (the tests check this against the exact mask); a
     candidate may still be refused (layers, tears, compound completions). The rows are
@@ -340,6 +344,8 @@ class CandidateMasker:
         ):
             if len(rows):
                 cand[rows[bad.take(e.take(rows))]] = False
+        if state.open_fold is not None:
+            self._open_state_rows(cp, state, st, cand)
         line_rows = st["line_all"]
         if len(line_rows):
             line_rows = line_rows[cand.take(line_rows)]
@@ -350,6 +356,27 @@ class CandidateMasker:
         out.setflags(write=False)
         self._last = (state, out)
         return out
+
+    @staticmethod
+    def _open_state_rows(cp: CreasePattern, state: FoldState, st: dict, cand: np.ndarray) -> None:
+        """Drop from ``cand`` what a 3-D state answers ``not_flat`` (see the class
+        docstring; :meth:`~fold_env.sim.level0.Level0Sim._from_open` is the exact rule)."""
+        of = state.open_fold
+        assert of is not None
+        cand &= st["open_ok"]
+        e = st["edge"]
+        hinge = np.zeros(cp.n_edges, dtype=bool)
+        hinge[of.hinges] = True
+        unfold = st["unfold"]
+        cand[unfold[~hinge.take(e.take(unfold))]] = False
+        # both ends of the seed on the open fold's line (in the flat base's frame), with a
+        # tolerance far above the simulator's so that this never drops a valid fold
+        vf = state.base_state().vertices_folded
+        dist = np.abs(vf @ np.asarray(of.normal, dtype=float) - of.offset)
+        near = dist <= 1e-6 * cp.scale
+        on_line = near.take(cp.edges_vertices[:, 0]) & near.take(cp.edges_vertices[:, 1])
+        vm = st["valley_mountain"]
+        cand[vm[~on_line.take(e.take(vm))]] = False
 
     def factorized(self, cp: CreasePattern, state: FoldState) -> np.ndarray:
         """MaskablePPO's per-dimension mask of the candidates (bool)."""
@@ -394,7 +421,12 @@ class CandidateMasker:
             "precrease": rows_of(Op.PRECREASE),
             "precreased_only": rows_of(*precreased),
             "line_all": rows_of(Op.VALLEY, Op.MOUNTAIN, Op.PRECREASE, scope_all=True),
+            "valley_mountain": rows_of(Op.VALLEY, Op.MOUNTAIN),
         }
+        # what a 3-D state may still accept at all (the finer rules: _open_state_rows)
+        open_ok = np.zeros(len(ok), dtype=bool)
+        open_ok[rows_of(Op.STOP, Op.TURN_OVER, Op.ROTATE, Op.UNFOLD, Op.VALLEY, Op.MOUNTAIN)] = True
+        got["open_ok"] = open_ok
         self._static[cp] = got
         return got
 
