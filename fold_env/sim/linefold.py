@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import math
 import weakref
-from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -43,7 +42,7 @@ from .constraints import (
     _components,
     constraint_tables,
 )
-from .flat import FlatGeometry
+from .flat import FlatGeometry, padded_cycles
 from .reasons import Attribution, Reason
 from .state import (
     FoldState,
@@ -729,13 +728,6 @@ class _CPGeometry:
 
 
 _CP_GEOMETRY: weakref.WeakKeyDictionary[CreasePattern, _CPGeometry] = weakref.WeakKeyDictionary()
-
-
-def padded_cycles(faces_vertices: Sequence[Sequence[int]]) -> np.ndarray:
-    """``(F, K)`` vertex cycles padded by repeating the first vertex (a zero-length side,
-    harmless for projections and plane tests)."""
-    k = max((len(f) for f in faces_vertices), default=1)
-    return np.array([[*f, *[f[0]] * (k - len(f))] for f in faces_vertices], dtype=np.int64)
 
 
 def _cp_geometry(cp: CreasePattern) -> _CPGeometry:

@@ -45,7 +45,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..cp.pattern import CreasePattern
-from .linefold import padded_cycles
+from .flat import padded_cycles
 from .state import FoldState, OpenFold, _layers_checked, _ro, lifted_poses, rotation3d
 
 __all__ = [

@@ -1,7 +1,7 @@
 """A slow, independent reference for counting valid layer orders (tests only).
 
-It shares nothing with :mod:`fold_env.sim.layers` except the folded geometry
-(``flat_geometry``): overlaps and cells come from shapely polygon operations, the rules
+It shares nothing with :mod:`fold_env.sim.layers`: the folded geometry comes from the
+plain face-by-face walk of ``reference_geometry.py``, overlaps and cells come from shapely polygon operations, the rules
 are written directly from their physical statement, and every one of the 2^P sign
 vectors of the P overlapping pairs is tested (vectorized over all of them at once).
 
@@ -29,12 +29,12 @@ from typing import NamedTuple
 
 import numpy as np
 import shapely
+from reference_geometry import reference_flat_geometry
 from shapely.geometry import LineString, Polygon
 from shapely.geometry.polygon import orient
 from shapely.ops import polygonize
 
 from fold_env.cp import CreasePattern
-from fold_env.sim.flat import flat_geometry
 
 FOLDED = ("M", "V", "U")
 
@@ -68,7 +68,7 @@ def reference_count(
 ) -> int:
     """Number of valid layer orders of ``cp`` folded along its M/V/U creases (brute force)."""
     assign = cp.edges_assignment if assignment is None else np.asarray(assignment)
-    geom = flat_geometry(cp, np.isin(assign, FOLDED))
+    geom = reference_flat_geometry(cp, np.isin(assign, FOLDED))
     scale = cp.scale
     tiny_area = 1e-9 * scale * scale
     polys = [orient(Polygon(geom.vertices_coords[list(f)])) for f in cp.faces_vertices]
@@ -203,7 +203,7 @@ def reference_count(
 def overlapping_pairs(cp: CreasePattern, assignment: np.ndarray | None = None) -> int:
     """Number of face pairs whose folded images overlap (shapely)."""
     assign = cp.edges_assignment if assignment is None else np.asarray(assignment)
-    geom = flat_geometry(cp, np.isin(assign, FOLDED))
+    geom = reference_flat_geometry(cp, np.isin(assign, FOLDED))
     polys = [orient(Polygon(geom.vertices_coords[list(f)])) for f in cp.faces_vertices]
     tiny = 1e-9 * cp.scale**2
     tree = shapely.STRtree(polys)
