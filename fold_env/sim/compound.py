@@ -37,6 +37,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from ..cp.pattern import CreasePattern
 from .flat import flat_geometry
 from .linefold import LineFoldOutcome, geometry_of, layer_assignment
 from .reasons import Attribution, Reason
@@ -82,9 +83,6 @@ def collapse(
     ``creases``: ``(p, q, label)`` paper segments; ``hold``: a paper point whose face keeps
     its place. Returns a :class:`~fold_env.sim.linefold.LineFoldOutcome` (``hinges``: the
     changed edges; ``moving``: the faces whose isometry changed)."""
-    from shapely import contains_xy
-    from shapely.geometry import Polygon
-
     cp = state.cp
     target = state.alpha.copy()
     changed: list[int] = []
@@ -112,11 +110,7 @@ def collapse(
     if len(edges) == 0:
         return _fail(Reason.NOTHING_MOVES, message="every listed crease already has its label")
 
-    held = [
-        f
-        for f, cyc in enumerate(cp.faces_vertices)
-        if contains_xy(Polygon(cp.vertices_coords[list(cyc)]), *np.asarray(hold, float))
-    ]
+    held = _faces_at(cp, np.asarray(hold, dtype=float))
     if not held:
         return _fail(
             Reason.PRECONDITION,
@@ -193,32 +187,27 @@ def refold(
         problem = build_layer_problem(cp, geometry_of(moved), assign)
     except ValueError as exc:
         return _fail(Reason.PRECONDITION, message=f"degenerate folded geometry: {exc}")
-    old = {
-        (int(i), int(j)): int(a)
-        for (i, j), a in zip(state.pairs.tolist(), state.above.tolist(), strict=True)
-    }
     pairs = np.asarray(problem.pairs, dtype=np.int64).reshape(-1, 2)
     # The motion of each face: T_f = new ∘ old⁻¹ (orthogonal part's sign is what matters).
     det = np.sign(np.linalg.det(mats) * np.linalg.det(state.faces_matrix))
     motion_a = np.einsum("fij,fkj->fik", mats, state.faces_matrix)  # A_new A_oldᵀ
     motion_t = trans - np.einsum("fij,fj->fi", motion_a, state.faces_translation)
-    fixed: dict[tuple[int, int], int] = {}
-    prefer: dict[tuple[int, int], int] = {}
-    new_pairs: list[tuple[int, int]] = []
-    for i, j in pairs.tolist():
-        before = old.get((i, j), 0)
-        if before == 0:
-            new_pairs.append((i, j))
-            continue
-        if same[i] and same[j]:
-            fixed[(i, j)] = before
-        elif (
-            np.abs(motion_a[i] - motion_a[j]).max() <= 1e-9
-            and np.abs(motion_t[i] - motion_t[j]).max() <= tol
-        ):
-            # one rigid motion: the old order (turned over if it flips) must survive
-            prefer[(i, j)] = STRONG * before * int(det[i])
-    prefer.update(_new_pair_preferences(state, moving, new_pairs))
+    # Each overlapping pair: new (no old order), both faces unmoved (the old order is
+    # fixed), or moved by one rigid motion (the old order, turned over if it flips, is
+    # strongly preferred); array-wise over the pairs, in their (sorted) order.
+    i, j = pairs[:, 0], pairs[:, 1]
+    before = _old_orders(state, pairs)
+    is_new = before == 0
+    kept = ~is_new & same[i] & same[j]
+    rigid = (
+        ~is_new
+        & ~kept
+        & (np.abs(motion_a[i] - motion_a[j]).max(axis=(1, 2), initial=0.0) <= 1e-9)
+        & (np.abs(motion_t[i] - motion_t[j]).max(axis=1, initial=0.0) <= tol)
+    )
+    fixed = _pair_dict(pairs[kept], before[kept])
+    prefer = _pair_dict(pairs[rigid], STRONG * before[rigid] * det[i[rigid]].astype(np.int64))
+    prefer.update(_new_pair_preferences(state, moving, pairs[is_new]))
     result = LayerSolver(problem).solve(count_limit=1, fixed=fixed, prefer=prefer)
     if not (result.satisfiable and result.orders is not None):
         return _fail(
@@ -264,13 +253,28 @@ def refold(
     return LineFoldOutcome(True, Reason.OK, state=new_state, moving=moving, hinges=edges)
 
 
+def _faces_at(cp: CreasePattern, point: np.ndarray) -> list[int]:
+    """The faces (paper) with ``point`` strictly inside: none when it lies off the paper
+    or within a hair of a crease or the outline (its face would be ambiguous)."""
+    from .constraints import _cells_faces
+
+    ends = cp.vertices_coords[cp.edges_vertices]  # (E, 2, 2)
+    a, d = ends[:, 0], ends[:, 1] - ends[:, 0]
+    u = np.clip(((point - a) * d).sum(axis=1) / (d * d).sum(axis=1), 0.0, 1.0)
+    gap = np.hypot(*(a + u[:, None] * d - point).T)
+    if gap.min(initial=np.inf) <= 1e-12 * cp.scale:
+        return []
+    _, faces = _cells_faces(point[None], cp.vertices_coords, cp.faces_vertices)
+    return faces.tolist()
+
+
 #: A preference the layer search branches on before the others (see
 #: :meth:`~fold_env.sim.layers.LayerSolver.solve`).
 STRONG = 2
 
 
 def _new_pair_preferences(
-    state: FoldState, moving: np.ndarray, new_pairs: Sequence[tuple[int, int]]
+    state: FoldState, moving: np.ndarray, new_pairs: np.ndarray
 ) -> dict[tuple[int, int], int]:
     """Where nothing in the old state decides it, on which side of each other two faces
     that overlap only after the fold should land — a rule of the geometry, never of the
@@ -293,10 +297,10 @@ def _new_pair_preferences(
     Two moving faces with different motions compare by height alone (no preference on a
     tie)."""
     n_f = state.cp.n_faces
+    if len(new_pairs) == 0:
+        return {}
     old_p = np.asarray(state.pairs, dtype=np.int64).reshape(-1, 2)
     old_a = np.asarray(state.above, dtype=np.int64)
-    if not new_pairs:
-        return {}
     hi = np.where(old_a > 0, old_p[:, 0], old_p[:, 1])  # the upper face of each old pair
     lo = np.where(old_a > 0, old_p[:, 1], old_p[:, 0])
     n_below = np.bincount(hi, minlength=n_f).astype(float)
@@ -311,23 +315,46 @@ def _new_pair_preferences(
     fixed_above[lo[cross]] = True
     viewer = -1 if state.flipped else 1
     eps = 1e-12
-    out: dict[tuple[int, int], int] = {}
-    for i, j in new_pairs:
-        if moving[i] != moving[j]:
-            m, f = (i, j) if moving[i] else (j, i)
-            if fixed_above[m] != fixed_below[m]:
-                x = STRONG if fixed_below[m] else -STRONG
-            elif height[m] > height[f] + eps:
-                x = 1
-            elif height[m] < height[f] - eps:
-                x = -1
-            else:
-                x = viewer
-            out[(i, j)] = x if m == i else -x
-        elif moving[i]:
-            if abs(height[i] - height[j]) > eps:
-                out[(i, j)] = 1 if height[i] > height[j] else -1
+    i, j = new_pairs[:, 0], new_pairs[:, 1]
+    mi, mj = moving[i], moving[j]
+    # a moving face m against a fixed face f
+    across = mi != mj
+    m, f = np.where(mi, i, j), np.where(mi, j, i)
+    strong = fixed_above[m] != fixed_below[m]
+    hm, hf = height[m], height[f]
+    x = np.where(
+        strong,
+        np.where(fixed_below[m], STRONG, -STRONG),
+        np.where(hm > hf + eps, 1, np.where(hm < hf - eps, -1, viewer)),
+    )
+    x = np.where(m == i, x, -x)
+    # two moving faces (different motions): by height alone, none on a tie
+    both = ~across & mi & (np.abs(height[i] - height[j]) > eps)
+    y = np.where(height[i] > height[j], 1, -1)
+    keep = across | both
+    return _pair_dict(new_pairs[keep], np.where(across, x, y)[keep])
+
+
+def _old_orders(state: FoldState, pairs: np.ndarray) -> np.ndarray:
+    """The state's order of each pair (+1 / -1), 0 where it had none."""
+    n_f = state.cp.n_faces
+    old_p = np.asarray(state.pairs, dtype=np.int64).reshape(-1, 2)
+    out = np.zeros(len(pairs), dtype=np.int64)
+    if len(old_p) == 0 or len(pairs) == 0:
+        return out
+    keys = old_p[:, 0] * n_f + old_p[:, 1]
+    order = np.argsort(keys, kind="stable")
+    sk = keys[order]
+    q = pairs[:, 0] * n_f + pairs[:, 1]
+    k = np.minimum(np.searchsorted(sk, q), len(sk) - 1)
+    hit = sk[k] == q
+    out[hit] = np.asarray(state.above, dtype=np.int64)[order[k[hit]]]
     return out
+
+
+def _pair_dict(pairs: np.ndarray, values: np.ndarray) -> dict[tuple[int, int], int]:
+    keys = zip(pairs[:, 0].tolist(), pairs[:, 1].tolist(), strict=True)
+    return dict(zip(keys, values.tolist(), strict=True))
 
 
 def _fail(

@@ -208,11 +208,31 @@ def test_collapse_with_no_layer_order(precreased: FoldState) -> None:
     assert r.reason is Reason.NO_LAYER_ORDER and r.info["attribution"]["faces"]
 
 
+@pytest.mark.parametrize("hold", [(0.3, 0.1), (0.1, 0.3), (0.9, 0.6), (0.6, 0.9), (0.2, 0.7)])
+def test_collapse_holds_the_face_under_the_hold_point(precreased: FoldState, hold) -> None:
+    # Whichever face holds, the collapse is the preliminary base up to a rigid motion, and
+    # the face under the hold point (shapely's point in polygon) keeps its place.
+    r = Level0Sim().collapse_line(precreased, PRELIMINARY.creases, hold=hold)
+    assert r.valid
+    cp = precreased.cp
+    (face,) = [
+        f
+        for f, cyc in enumerate(cp.faces_vertices)
+        if contains_xy(Polygon(cp.vertices_coords[list(cyc)]), *hold)
+    ]
+    np.testing.assert_array_equal(r.next_state.faces_matrix[face], np.eye(2))
+    np.testing.assert_array_equal(r.next_state.faces_translation[face], np.zeros(2))
+    moved = ~np.all(r.next_state.faces_matrix == np.eye(2), axis=(1, 2))
+    assert moved.any()
+
+
 def test_collapse_bad_arguments(precreased: FoldState) -> None:
     assert collapse_result(precreased, (((0, 1), (1, 0), "X"),)).reason is Reason.BAD_TOKEN
     assert collapse_result(precreased, "nonsense").reason is Reason.BAD_TOKEN
-    r = collapse_result(precreased, (((0, 1), (1, 0), "V"),), hold=(2, 2))
-    assert r.reason is Reason.PRECONDITION and "hold" in r.info["attribution"]["message"]
+    # the hold point off the paper, on a crease (the midline), on a vertex, on the outline
+    for hold in ((2, 2), (0.5, 0.3), (0.5, 0.5), (0.3, 0.0), (0.3, 1e-14)):
+        r = collapse_result(precreased, (((0, 1), (1, 0), "V"),), hold=hold)
+        assert r.reason is Reason.PRECONDITION and "hold" in r.info["attribution"]["message"]
     r = collapse_result(precreased, (((0, 1), (1, 0), "F"),))
     assert r.reason is Reason.NOTHING_MOVES
     run = run_line_program([*PRECREASES, S("collapse", hold=(0.3, 0.1))])
