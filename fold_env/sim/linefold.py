@@ -43,12 +43,12 @@ from .constraints import (
     constraint_tables,
 )
 from .flat import FlatGeometry, padded_cycles
+from .kernels import new_overlaps
 from .reasons import Attribution, Reason
 from .state import (
     FoldState,
     _layers_checked,
     _mark_layers_checked,
-    _orientation,
     _place_vertices,
     _raw_state,
     _ro,
@@ -827,39 +827,14 @@ def _incremental_fold(
         return "a vertex lies a hair off the fold line"
     n_f = cp.n_faces
 
-    # -- new pairs: moved faces against the fixed faces off the moving side
-    poly = vf.T.take(geo.fv_t, axis=1)  # (2, K, F) corners, face-minor: numpy's inner
-    lo, hi = poly.min(axis=1), poly.max(axis=1)  # loops then run over faces or pairs
+    # -- new pairs: moved faces against the fixed faces off the moving side, by the
+    # separating-axis test of the convex folded faces (one compiled call: kernels.py)
     mov = moving.nonzero()[0]
     fix = (~moving & (side != moving_side)).nonzero()[0]
-    box = np.minimum(hi.take(mov, axis=1)[:, :, None], hi.take(fix, axis=1)[:, None])
-    box -= np.maximum(lo.take(mov, axis=1)[:, :, None], lo.take(fix, axis=1)[:, None])
-    # (a 1-D nonzero and a divmod cost less than the 2-D nonzero; same row-major order)
-    ci, cj = np.divmod(((box[0] > touch) & (box[1] > touch)).ravel().nonzero()[0], len(fix))
-    fa, fb = mov.take(ci), fix.take(cj)
-    if len(fa):
-        # Separating axes: every side normal of both faces (folded: rotated or mirrored).
-        m = np.ascontiguousarray(mats.reshape(n_f, 4).T)  # rows a00, a01, a10, a11
-        # (2, K, F): x = a00 nx + a01 ny and y = a10 nx + a11 ny of every side normal
-        axy = m[0::2, None] * geo.nx + m[1::2, None] * geo.ny
-        own = axy[0][:, None] * poly[0][None] + axy[1][:, None] * poly[1][None]  # (K, K, F)
-        own_lo, own_hi = own.min(axis=1), own.max(axis=1)
-        # Least overlap of the projections of faces x and y on x's axes, per pair: the
-        # moved faces' axes (first half) and the fixed faces' (second half) in one pass.
-        # take() keeps the pair axis innermost in memory (``a[:, idx]`` would not).
-        x, y = np.concatenate([fa, fb]), np.concatenate([fb, fa])
-        a, c = axy.take(x, axis=2), poly.take(y, axis=2)  # x's axes, y's corners
-        other = a[0][:, None] * c[0][None]
-        other += a[1][:, None] * c[1][None]
-        ov = np.minimum(own_hi.take(x, axis=1), other.max(axis=1))
-        ov -= np.maximum(own_lo.take(x, axis=1), other.min(axis=1))
-        ov = ov.min(axis=0)
-        depth, depth_back = ov[: len(fa)], ov[len(fa) :]
-        depth = np.where(depth > touch, np.minimum(depth, depth_back), depth)
-        if np.count_nonzero((depth > touch) & (depth < clear)):
-            return "two faces overlap by a sliver"
-        hit = depth >= clear
-        fa, fb = fa[hit], fb[hit]
+    found = new_overlaps(vf, geo.fv_t, geo.nx, geo.ny, mats, mov, fix, touch, clear)
+    if found is None:
+        return "two faces overlap by a sliver"
+    fa, fb = found
     first = np.minimum(fa, fb)
     new_keys = first * n_f + np.maximum(fa, fb)
     new_above = np.where(moving.take(first), towards, -towards).astype(np.int8)
@@ -883,7 +858,9 @@ def _incremental_fold(
     was_folded = np.abs(state.alpha.take(hinges)) >= 180.0 - 1e-9
     h_a = geo.ef0.take(hinges)  # hinges have both faces
     h_fix = np.where(moving.take(h_a), geo.ef1.take(hinges), h_a)
-    orient = _orientation(mats)
+    # a reflection turns each moved face over (det −1): exactly the old signs, negated
+    orient = state.faces_orientation.copy()
+    orient[mov] = -orient[mov]
     alpha = state.alpha.copy()
     turned = orient.take(h_fix) * (180.0 * towards)  # ±180 exactly: orientations are ±1
     turned[was_folded] = 0.0

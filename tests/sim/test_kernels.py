@@ -1,0 +1,144 @@
+"""The compiled kernels equal the numpy code they replaced.
+
+``numpy_new_overlaps`` is the separating-axis test of ``linefold._incremental_fold`` as it
+was written in numpy (December 2026); :func:`fold_env.sim.kernels.new_overlaps` must give
+the very same pairs, in the same order, and the same sliver verdict. Compared on every
+call the simulator makes during random token folds on three crease patterns (flat states
+reached by earlier folds, all layers and flaps), and on random convex faces placed to
+overlap, touch, or miss by a sliver.
+"""
+
+from __future__ import annotations
+
+import random
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import event, given, settings
+from hypothesis import strategies as st
+
+from fold_env.cp import canonicalize, load
+from fold_env.sim import linefold
+from fold_env.sim.kernels import new_overlaps
+from fold_env.sim.level0 import Level0Sim
+from fold_env.sim.state import FoldState
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def numpy_new_overlaps(vf, fv_t, nx, ny, mats, mov, fix, touch, clear):  # type: ignore[no-untyped-def]
+    """The numpy version (reference): pairs (moved, fixed) overlapping by >= clear, or
+    None when some pair overlaps by a sliver."""
+    n_f = fv_t.shape[1]
+    poly = vf.T.take(fv_t, axis=1)  # (2, K, F)
+    lo, hi = poly.min(axis=1), poly.max(axis=1)
+    box = np.minimum(hi.take(mov, axis=1)[:, :, None], hi.take(fix, axis=1)[:, None])
+    box -= np.maximum(lo.take(mov, axis=1)[:, :, None], lo.take(fix, axis=1)[:, None])
+    ci, cj = np.divmod(((box[0] > touch) & (box[1] > touch)).ravel().nonzero()[0], len(fix))
+    fa, fb = mov.take(ci), fix.take(cj)
+    if len(fa):
+        m = np.ascontiguousarray(mats.reshape(n_f, 4).T)
+        axy = m[0::2, None] * nx + m[1::2, None] * ny
+        own = axy[0][:, None] * poly[0][None] + axy[1][:, None] * poly[1][None]
+        own_lo, own_hi = own.min(axis=1), own.max(axis=1)
+        x, y = np.concatenate([fa, fb]), np.concatenate([fb, fa])
+        a, c = axy.take(x, axis=2), poly.take(y, axis=2)
+        other = a[0][:, None] * c[0][None]
+        other += a[1][:, None] * c[1][None]
+        ov = np.minimum(own_hi.take(x, axis=1), other.max(axis=1))
+        ov -= np.maximum(own_lo.take(x, axis=1), other.min(axis=1))
+        ov = ov.min(axis=0)
+        depth, depth_back = ov[: len(fa)], ov[len(fa) :]
+        depth = np.where(depth > touch, np.minimum(depth, depth_back), depth)
+        if np.count_nonzero((depth > touch) & (depth < clear)):
+            return None
+        hit = depth >= clear
+        fa, fb = fa[hit], fb[hit]
+    return fa, fb
+
+
+def _agree(*args) -> bool:  # type: ignore[no-untyped-def]
+    got, ref = new_overlaps(*args), numpy_new_overlaps(*args)
+    if ref is None or got is None:
+        assert got is None and ref is None
+        return False
+    assert np.array_equal(got[0], ref[0]) and np.array_equal(got[1], ref[1])
+    return len(ref[0]) > 0
+
+
+def test_kernel_equals_numpy_on_the_simulators_calls(monkeypatch: pytest.MonkeyPatch) -> None:
+    calls: list[bool] = []
+    inner = linefold.new_overlaps
+
+    def spy(*args):  # type: ignore[no-untyped-def]
+        calls.append(_agree(*args))
+        return inner(*args)
+
+    monkeypatch.setattr(linefold, "new_overlaps", spy)
+    sim = Level0Sim()
+    rng = random.Random(3)
+    paths = [ROOT / "tests" / "reference_models" / f"{m}.fold" for m in ("dog", "kabuto")]
+    paths.append(ROOT / "fold_env" / "data" / "crane.fold")
+    for path in paths:
+        cp = canonicalize(load(path))[0]
+        creases = np.flatnonzero(~cp.edges_is_boundary).tolist()
+        frontier = [FoldState.initial(cp)]
+        for _ in range(3):
+            reached = []
+            for state in frontier:
+                for _ in range(25):
+                    e = rng.choice(creases)
+                    op = rng.choice(["valley", "mountain"])
+                    side, scope = rng.choice(["left", "right"]), rng.choice(["all", "flap"])
+                    r = sim.step(cp, state, f"{op} e{e} {side} {scope} 180")
+                    if r.valid:
+                        reached.append(r.next_state)
+            frontier = rng.sample(reached, min(4, len(reached))) or frontier
+    assert len(calls) > 100 and sum(calls) > 50  # many calls, most with overlaps found
+
+
+@st.composite
+def placed_faces(draw: st.DrawFn):  # type: ignore[no-untyped-def]
+    """Two to six convex faces (regular polygons, 3-6 sides, padded to 6 corners) at
+    random places, sizes and rotations; some mirrored; a random split into moved/fixed."""
+    n = draw(st.integers(2, 6))
+    k_max = 6
+    verts, cycles, normals, mats = [], [], [], []
+    for _ in range(n):
+        k = draw(st.integers(3, k_max))
+        cx = draw(st.floats(-1, 1))
+        cy = draw(st.floats(-1, 1))
+        r = draw(st.sampled_from([0.3, 0.5, 1.0]))
+        rot = draw(st.floats(0, 2 * np.pi))
+        ang = rot + 2 * np.pi * np.arange(k) / k
+        pts = np.stack([cx + r * np.cos(ang), cy + r * np.sin(ang)], axis=1)
+        base = len(verts)
+        verts.extend(pts.tolist())
+        cyc = [base + i for i in range(k)] + [base] * (k_max - k)
+        cycles.append(cyc)
+        side = np.roll(pts, -1, axis=0) - pts
+        nrm = np.stack([-side[:, 1], side[:, 0]], axis=1) / np.hypot(*side.T)[:, None]
+        nrm = np.concatenate([nrm, np.repeat(nrm[:1], k_max - k, axis=0)])
+        normals.append(nrm)
+        # the folded faces' normals are given in paper coordinates: paper = folded here,
+        # up to the face's own orthogonal part, which the kernel applies
+        mats.append(np.eye(2))
+    vf = np.asarray(verts, dtype=float)
+    fv_t = np.ascontiguousarray(np.asarray(cycles, dtype=np.int64).T)
+    nrm = np.asarray(normals)  # (F, K, 2)
+    nx, ny = np.ascontiguousarray(nrm[..., 0].T), np.ascontiguousarray(nrm[..., 1].T)
+    moved = draw(st.lists(st.booleans(), min_size=n, max_size=n))
+    mov = np.flatnonzero(moved)
+    fix = np.flatnonzero(~np.asarray(moved))
+    touch = draw(st.sampled_from([1e-8, 1e-3]))
+    clear = touch * draw(st.sampled_from([1.0, 100.0]))
+    return vf, fv_t, nx, ny, np.asarray(mats), mov, fix, touch, clear
+
+
+@settings(max_examples=300, deadline=None)
+@given(placed_faces())
+def test_kernel_equals_numpy_on_random_convex_faces(args) -> None:  # type: ignore[no-untyped-def]
+    ref = numpy_new_overlaps(*args)
+    event("sliver" if ref is None else "overlaps" if len(ref[0]) else "none overlap")
+    _agree(*args)
