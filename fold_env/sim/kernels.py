@@ -105,6 +105,8 @@ def _new_overlaps(
                         lo = min(lo, p)
                         hi = max(hi, p)
                     d = min(d, min(own_hi[k, x_], hi) - max(own_lo[k, x_], lo))
+                    if d <= touch:
+                        break  # a separating axis: the pair does not overlap, whatever the rest
                 depth = min(depth, d)
                 if depth <= touch:
                     break
