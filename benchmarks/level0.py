@@ -78,17 +78,23 @@ def time_step(
 
 def time_both(cp: CreasePattern, state: FoldState, action: str, repeat: int) -> tuple[float, float]:
     """Median ms of the step with incremental layer maintenance and with the full rebuild
-    (``Level0Sim(incremental=False)``, the path every step took before), interleaved run
-    by run so that both see the same machine load."""
+    (``Level0Sim(incremental=False)``, the path every step took before), in alternating
+    blocks of runs so that both see the same machine load. (Blocks, not single runs:
+    right after a full rebuild, which allocates and touches far more memory, the next
+    incremental step runs 20-40 % slower than in a run of steps, which is how an env or
+    the data engine calls it.)"""
     inc, full = Level0Sim(), Level0Sim(incremental=False)
     a, b = inc.step(cp, state, action), full.step(cp, state, action)
     assert a.valid and b.valid and a.next_state == b.next_state, action
     t_inc, t_full = [], []
-    for _ in range(repeat):
+    block = 10
+    for _ in range(max(1, repeat // block)):
         for sim, out in ((inc, t_inc), (full, t_full)):
-            t = time.perf_counter()
-            sim.step(cp, state, action)
-            out.append(1e3 * (time.perf_counter() - t))
+            sim.step(cp, state, action)  # the block's first run warms up, untimed
+            for _ in range(block):
+                t = time.perf_counter()
+                sim.step(cp, state, action)
+                out.append(1e3 * (time.perf_counter() - t))
     return statistics.median(t_inc), statistics.median(t_full)
 
 
@@ -166,6 +172,7 @@ def main(argv: list[str] | None = None) -> int:
     creases = (((0, 1), (1, 0), "V"), ((0, 0.5), (1, 0.5), "M"), ((0.5, 0), (0.5, 1), "M"))
     assert sim.collapse_line(pre, creases, hold=(0.3, 0.1)).valid
     ms = median_ms(lambda: sim.collapse_line(pre, creases, hold=(0.3, 0.1)), args.repeat)
+    collapse_ms = ms
     lines.append(
         f"| precreased square, collapse to the preliminary base | {pre.cp.n_faces} | `collapse` | {ms:.3f} | - |"
     )
@@ -219,19 +226,18 @@ def main(argv: list[str] | None = None) -> int:
             command="python benchmarks/level0.py --write",
             notes="Targets (Level-0 issue): a simple fold on a crane-size flat state <= 0.2 ms "
             f"median ({'met' if crane_ms <= 0.2 else 'not met'} in this run: {crane_ms:.3f} "
-            "ms); a verified compound fold <= 2 ms. Simple folds (valley, mountain, "
-            "precrease, unfold) now maintain the layer order incrementally (only the new "
-            "overlaps between moved and fixed faces, by a separating-axis test, and only the "
-            "hinge creases' constraints; see linefold._incremental_fold); the 'full rebuild' "
-            "column is the same step with the whole layer problem rebuilt "
-            "(Level0Sim(incremental=False)), timed interleaved in the same run. At these sizes "
-            "a simple fold's cost is numpy's per-call overhead, not arithmetic, so the fast "
-            "path keeps the number of calls down (the new state is built once from plain "
-            "arrays; bit-identical to the reference, tests/sim/test_step_replay.py). Collapse "
-            "and reverse folds still rebuild and solve the layer problem (most of a collapse "
-            "is build_layer_problem). The machine is shared "
-            "(2 cores, other jobs running): medians of interleaved runs, noisy by tens of "
-            "percent between runs.",
+            f"ms); a verified compound fold <= 2 ms ({'met' if collapse_ms <= 2 else 'not met'}"
+            f" in this run: {collapse_ms:.3f} ms for the collapse row). Simple folds (valley, "
+            "mountain, precrease, unfold) maintain the layer order incrementally: only the new "
+            "overlaps between moved and fixed faces (a separating-axis test, one compiled numba "
+            "kernel: fold_env/sim/kernels.py) and only the hinge creases' constraints (see "
+            "linefold._incremental_fold). The 'full rebuild' column is the same step with the "
+            "whole layer problem rebuilt (Level0Sim(incremental=False)), timed in alternating "
+            "blocks of 10 runs with the incremental one. The rest of a simple fold is numpy's "
+            "per-call overhead over some eighty small calls (reflection, side test, hinge check, "
+            "state construction). Collapse and reverse folds still rebuild and solve the layer "
+            "problem in numpy (about half of a collapse is build_layer_problem). The machine is "
+            "a shared 2-core VM: medians, noisy by tens of percent between runs.",
         )
     return 0
 

@@ -1,4 +1,4 @@
-"""Compiled kernels of the simple fold's hot path (numba: compiled on first use, cached on disk).
+"""Compiled kernels of Level-0's hot paths (numba: compiled on first use, cached on disk).
 
 At tens of faces a simple fold's numpy version costs numpy's per-call overhead, not its
 arithmetic (a hundred small array calls). A kernel does the same test in one call. Kernels
@@ -14,17 +14,22 @@ from collections.abc import Callable
 
 import numpy as np
 
-__all__ = ["new_overlaps"]
+__all__ = ["compiled", "lines_cut_faces", "new_overlaps"]
 
 _COMPILED: dict[str, Callable] = {}
 
 
-def _compiled(fn: Callable) -> Callable:
-    got = _COMPILED.get(fn.__name__)
+def compiled(fn: Callable) -> Callable:
+    """``fn`` compiled by numba in nopython mode (cached on disk), built on first use.
+
+    ``fn`` must be a module-level function on plain arrays and numbers (numba's cache
+    finds it by its module and name)."""
+    key = f"{fn.__module__}.{fn.__qualname__}"
+    got = _COMPILED.get(key)
     if got is None:
         from numba import njit
 
-        got = _COMPILED[fn.__name__] = njit(cache=True, nogil=True)(fn)
+        got = _COMPILED[key] = njit(cache=True, nogil=True)(fn)
     return got
 
 
@@ -139,7 +144,7 @@ def new_overlaps(
     ``vf``: folded vertices ``(V, 2)``; ``fv_t``: padded face cycles ``(K, F)``; ``nx``,
     ``ny``: the sides' unit normals in paper coordinates ``(K, F)``; ``mats``: the faces'
     folded orthogonal parts ``(F, 2, 2)``; ``mov``, ``fix``: face ids."""
-    fa, fb, status = _compiled(_new_overlaps)(
+    fa, fb, status = compiled(_new_overlaps)(
         np.ascontiguousarray(vf, dtype=np.float64),
         fv_t,
         nx,
@@ -151,3 +156,44 @@ def new_overlaps(
         float(clear),
     )
     return None if status else (fa, fb)
+
+
+def _lines_cut_faces(
+    vf: np.ndarray, ev0: np.ndarray, ev1: np.ndarray, fv_t: np.ndarray, margin: float
+) -> np.ndarray:
+    k_max, n_f = fv_t.shape
+    n_v = vf.shape[0]
+    out = np.zeros(len(ev0), dtype=np.bool_)
+    s = np.empty(n_v)
+    for i in range(len(ev0)):
+        px, py = vf[ev0[i], 0], vf[ev0[i], 1]
+        dx, dy = vf[ev1[i], 0] - px, vf[ev1[i], 1] - py
+        norm = np.hypot(dx, dy)
+        nx, ny = -dy / norm, dx / norm
+        d = nx * px + ny * py
+        for v in range(n_v):
+            s[v] = nx * vf[v, 0] + ny * vf[v, 1] - d
+        for f in range(n_f):
+            above = below = False
+            for k in range(k_max):
+                x = s[fv_t[k, f]]
+                above |= x > margin
+                below |= x < -margin
+            if above and below:
+                out[i] = True
+                break
+    return out
+
+
+def lines_cut_faces(
+    vf: np.ndarray, ev0: np.ndarray, ev1: np.ndarray, fv_t: np.ndarray, margin: float
+) -> np.ndarray:
+    """Per segment ``vf[ev0[i]] -> vf[ev1[i]]``: does the line through it have a face with
+    a corner more than ``margin`` on each side (``fv_t``: padded face cycles ``(K, F)``)?"""
+    return compiled(_lines_cut_faces)(
+        np.ascontiguousarray(vf, dtype=np.float64),
+        np.ascontiguousarray(ev0, dtype=np.int64),
+        np.ascontiguousarray(ev1, dtype=np.int64),
+        fv_t,
+        float(margin),
+    )

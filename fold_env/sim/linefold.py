@@ -43,7 +43,7 @@ from .constraints import (
     constraint_tables,
 )
 from .flat import FlatGeometry, padded_cycles
-from .kernels import new_overlaps
+from .kernels import lines_cut_faces, new_overlaps
 from .reasons import Attribution, Reason
 from .state import (
     FoldState,
@@ -119,33 +119,20 @@ def lines_clearly_cut(state: FoldState, edges: np.ndarray) -> np.ndarray:
     True, :func:`side_of_faces` of that line marks the face crossed, so a scope-``all``
     fold along it answers ``line_cuts_face``. Where it is False the fold may still be
     refused (a crossing within the margin, a tear, the layers): callers must treat False
-    as "unknown", never as "valid". Chunked so that memory stays bounded on large CPs.
+    as "unknown", never as "valid". One compiled call (:mod:`fold_env.sim.kernels`).
     """
     cp = state.cp
     edges = np.asarray(edges, dtype=np.int64)
-    out = np.zeros(len(edges), dtype=bool)
     if len(edges) == 0 or cp.n_faces == 0:
-        return out
-    vf = state.vertices_folded
+        return np.zeros(len(edges), dtype=bool)
     geo = _cp_geometry(cp)
-    p = vf.take(geo.ev0.take(edges), axis=0)
-    q = vf.take(geo.ev1.take(edges), axis=0)
-    dx, dy = q[:, 0] - p[:, 0], q[:, 1] - p[:, 1]
-    norm = np.hypot(dx, dy)
-    nx, ny = -dy / norm, dx / norm
-    d = nx * p[:, 0] + ny * p[:, 1]
-    margin = CLEAR_CUT_RTOL * cp.scale
-    k, n_f = geo.fv_t.shape
-    step = max(1, (1 << 20) // max(1, k * n_f))
-    x, y = vf[:, 0], vf[:, 1]
-    for a in range(0, len(edges), step):
-        b = min(len(edges), a + step)
-        s = np.multiply.outer(nx[a:b], x)
-        s += np.multiply.outer(ny[a:b], y)
-        s -= d[a:b, None]
-        vals = s.take(geo.fv_t, axis=1)  # (chunk, K, F)
-        out[a:b] = ((vals.max(axis=1) > margin) & (vals.min(axis=1) < -margin)).any(axis=1)
-    return out
+    return lines_cut_faces(
+        state.vertices_folded,
+        geo.ev0.take(edges),
+        geo.ev1.take(edges),
+        geo.fv_t,
+        CLEAR_CUT_RTOL * cp.scale,
+    )
 
 
 def _edges_on_line(cp: CreasePattern, s: np.ndarray) -> np.ndarray:

@@ -142,3 +142,41 @@ def test_kernel_equals_numpy_on_random_convex_faces(args) -> None:  # type: igno
     ref = numpy_new_overlaps(*args)
     event("sliver" if ref is None else "overlaps" if len(ref[0]) else "none overlap")
     _agree(*args)
+
+
+def numpy_lines_clearly_cut(state: FoldState, edges: np.ndarray) -> np.ndarray:
+    """The numpy version of :func:`fold_env.sim.linefold.lines_clearly_cut` (reference)."""
+    cp = state.cp
+    out = np.zeros(len(edges), dtype=bool)
+    if len(edges) == 0:
+        return out
+    vf = state.vertices_folded
+    geo = linefold._cp_geometry(cp)
+    p = vf.take(geo.ev0.take(edges), axis=0)
+    q = vf.take(geo.ev1.take(edges), axis=0)
+    dx, dy = q[:, 0] - p[:, 0], q[:, 1] - p[:, 1]
+    norm = np.hypot(dx, dy)
+    nx, ny = -dy / norm, dx / norm
+    d = nx * p[:, 0] + ny * p[:, 1]
+    margin = linefold.CLEAR_CUT_RTOL * cp.scale
+    s = np.multiply.outer(nx, vf[:, 0])
+    s += np.multiply.outer(ny, vf[:, 1])
+    s -= d[:, None]
+    vals = s.take(geo.fv_t, axis=1)  # (E, K, F)
+    return ((vals.max(axis=1) > margin) & (vals.min(axis=1) < -margin)).any(axis=1)
+
+
+@pytest.mark.parametrize("category", ["dog_face", "waterbomb", "crane", "twist_tessellation"])
+def test_lines_clearly_cut_equals_numpy_on_expert_states(category: str) -> None:
+    from fold_env.tasks import get_instance, list_instances
+
+    inst = get_instance(list_instances(category=category, split="train")[0])
+    creases = np.flatnonzero(~inst.cp.edges_is_boundary)
+    n_cut = 0
+    for state in inst.states:
+        got = linefold.lines_clearly_cut(state, creases)
+        ref = numpy_lines_clearly_cut(state, creases)
+        np.testing.assert_array_equal(got, ref)
+        n_cut += int(ref.sum())
+    assert 0 < n_cut < len(creases) * len(inst.states)  # both answers occur
+    assert len(linefold.lines_clearly_cut(inst.start, creases[:0])) == 0

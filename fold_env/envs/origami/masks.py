@@ -52,6 +52,7 @@ import numpy as np
 from ...cp.pattern import CreasePattern
 from ...sim.actions import ANGLE_BINS, OPS, ROTATE_BINS, FoldAction, Op, Scope, Side, uses_slots
 from ...sim.completion import PRECREASED_ONLY_OPS
+from ...sim.kernels import compiled
 from ...sim.level0 import Level0Sim
 from ...sim.linefold import (
     LineFoldOutcome,
@@ -270,18 +271,31 @@ def _state_key(state: FoldState) -> bytes:
 
 def factorize_rows(table: ActionTable, rows: np.ndarray, nvec: np.ndarray) -> np.ndarray:
     """:func:`factorize` of the joint mask whose True entries are ``table``'s ``rows``
-    (the same result, without building the joint array)."""
-    v = table.vectors.take(np.asarray(rows, dtype=np.int64), axis=0)
-    users = _slot_users(table)
-    parts = []
-    for dim in range(5):
-        m = np.zeros(int(nvec[dim]), dtype=bool)
-        sel = v[:, 0] if dim == 0 else v[users[dim - 1].take(v[:, 0]), dim]
-        m[sel] = True
-        if dim and not m.any():  # as factorize: an unused slot dimension gets index 0
-            m[0] = True
-        parts.append(m)
-    return np.concatenate(parts)
+    (the same result, without building the joint array): each row sets its op, and the
+    values of the slots its op uses; a slot dimension no row uses gets index 0. One
+    compiled pass over the rows (the candidate set of a crane-size CP has ~10^4)."""
+    nvec = np.asarray(nvec, dtype=np.int64)
+    offsets = np.concatenate([[0], np.cumsum(nvec)])
+    users = np.asarray(_slot_users(table), dtype=np.bool_)  # (4, ops)
+    return compiled(_factorize_pass)(
+        table.vectors, np.ascontiguousarray(rows, dtype=np.int64), users, offsets
+    )
+
+
+def _factorize_pass(
+    vectors: np.ndarray, rows: np.ndarray, users: np.ndarray, offsets: np.ndarray
+) -> np.ndarray:
+    out = np.zeros(offsets[-1], dtype=np.bool_)
+    for r in rows:
+        o = vectors[r, 0]
+        out[o] = True
+        for dim in range(1, 5):
+            if users[dim - 1, o]:
+                out[offsets[dim] + vectors[r, dim]] = True
+    for dim in range(1, 5):
+        if not out[offsets[dim] : offsets[dim + 1]].any():
+            out[offsets[dim]] = True
+    return out
 
 
 @lru_cache(maxsize=64)
@@ -348,10 +362,9 @@ class CandidateMasker:
             self._open_state_rows(cp, state, st, cand)
         line_rows = st["line_all"]
         if len(line_rows):
-            line_rows = line_rows[cand.take(line_rows)]
-            seeds, inv = np.unique(e.take(line_rows), return_inverse=True)
-            cut = lines_clearly_cut(state, seeds)
-            cand[line_rows[cut.take(inv)]] = False
+            # every seed of these rows tested at once (one compiled call), candidates or not
+            cut = lines_clearly_cut(state, st["line_seeds"]).take(st["line_inv"])
+            cand[line_rows[cut & cand.take(line_rows)]] = False
         out = np.flatnonzero(cand)
         out.setflags(write=False)
         self._last = (state, out)
@@ -423,6 +436,8 @@ class CandidateMasker:
             "line_all": rows_of(Op.VALLEY, Op.MOUNTAIN, Op.PRECREASE, scope_all=True),
             "valley_mountain": rows_of(Op.VALLEY, Op.MOUNTAIN),
         }
+        seeds, inv = np.unique(edge.take(got["line_all"]), return_inverse=True)
+        got["line_seeds"], got["line_inv"] = seeds, inv.reshape(-1)
         # what a 3-D state may still accept at all (the finer rules: _open_state_rows)
         open_ok = np.zeros(len(ok), dtype=bool)
         open_ok[rows_of(Op.STOP, Op.TURN_OVER, Op.ROTATE, Op.UNFOLD, Op.VALLEY, Op.MOUNTAIN)] = True
