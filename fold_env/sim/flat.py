@@ -69,11 +69,13 @@ def flat_geometry(cp: CreasePattern, folded: np.ndarray, *, root_face: int = 0) 
 
     The walk's tree (which face reaches which, across which edge) depends on the CP and
     the root only, so it is computed once per pair; the transforms are then composed one
-    breadth-first level at a time, all faces of a level in one pass of array arithmetic
-    (written out per entry: no BLAS call, whose summation order may vary). Each vertex is
-    placed through the first face (by index) that has it, and the closure error is the
-    largest distance of its other placements from that one. ``tests/sim/reference_geometry.py``
-    keeps the face-by-face walk this replaced; the tests compare the two.
+    breadth-first level at a time, all faces of a level at once, with the very products
+    the face-by-face walk computed (batched ``@``), so the transforms are bit-identical to
+    it: later steps read the sign of a zero and the last bit (an arctan2, a sign test).
+    Each vertex is placed through the first face (by index) that has it, and the closure
+    error is the largest distance of its other placements from that one.
+    ``tests/sim/reference_geometry.py`` keeps the face-by-face walk this replaced; the tests
+    compare the two bit for bit.
     """
     if not cp.is_sheet:
         raise ValueError("a pattern without faces cannot be folded")
@@ -82,51 +84,32 @@ def flat_geometry(cp: CreasePattern, folded: np.ndarray, *, root_face: int = 0) 
     levels = _walk(cp, int(root_face))
     coords = cp.vertices_coords
     ev = cp.edges_vertices
-    # rows a00, a01, a10, a11 and t0, t1 per face
-    a = np.zeros((4, n_f))
-    t = np.zeros((2, n_f))
-    a[0, root_face] = a[3, root_face] = 1.0
+    mats = np.zeros((n_f, 2, 2))
+    trans = np.zeros((n_f, 2))
+    mats[root_face] = np.eye(2)
     for faces, parents, edges in levels:
-        pa, pt = a[:, parents], t[:, parents]
-        c0, c1 = coords[ev[edges, 0]].T, coords[ev[edges, 1]].T
-        # the crease's image under the parent's transform, p -> q
-        px = pa[0] * c0[0] + pa[1] * c0[1] + pt[0]
-        py = pa[2] * c0[0] + pa[3] * c0[1] + pt[1]
-        qx = pa[0] * c1[0] + pa[1] * c1[1] + pt[0]
-        qy = pa[2] * c1[0] + pa[3] * c1[1] + pt[1]
-        dx, dy = qx - px, qy - py
-        norm = np.hypot(dx, dy)
-        dx, dy = dx / norm, dy / norm
-        # reflection across that line: R = [[c, s], [s, -c]], t = p - R p
-        c, s_ = dx * dx - dy * dy, 2 * dx * dy
-        rtx = px - (c * px + s_ * py)
-        rty = py - (s_ * px - c * py)
-        ra = np.stack(
-            [
-                c * pa[0] + s_ * pa[2],
-                c * pa[1] + s_ * pa[3],
-                s_ * pa[0] - c * pa[2],
-                s_ * pa[1] - c * pa[3],
-            ]
-        )
-        rt = np.stack([c * pt[0] + s_ * pt[1] + rtx, s_ * pt[0] - c * pt[1] + rty])
+        # The face-by-face walk's arithmetic, a level at a time: the same ``@`` products
+        # (batched over the level's faces, one 2x2 product each, so every entry gets the
+        # very bits the walk gave it: the sign of a zero and the last bit reach later
+        # steps, an arctan2 or a sign test).
+        a_f, t_f = mats[parents], trans[parents]
+        p = (a_f @ coords[ev[edges, 0]][:, :, None])[:, :, 0] + t_f
+        q = (a_f @ coords[ev[edges, 1]][:, :, None])[:, :, 0] + t_f
+        d = q - p
+        d = d / np.hypot(d[:, 0], d[:, 1])[:, None]
+        r = np.empty((len(faces), 2, 2))
+        r[:, 0, 0] = d[:, 0] ** 2 - d[:, 1] ** 2
+        r[:, 0, 1] = r[:, 1, 0] = 2 * d[:, 0] * d[:, 1]
+        r[:, 1, 1] = d[:, 1] ** 2 - d[:, 0] ** 2
+        t = p - (r @ p[:, :, None])[:, :, 0]
         fold = folded[edges]
-        a[:, faces] = np.where(fold, ra, pa)
-        t[:, faces] = np.where(fold, rt, pt)
-    mats = np.ascontiguousarray(a.T).reshape(n_f, 2, 2)
-    trans = np.ascontiguousarray(t.T)
+        mats[faces] = np.where(fold[:, None, None], r @ a_f, a_f)
+        trans[faces] = np.where(fold[:, None], (r @ t_f[:, :, None])[:, :, 0] + t, t_f)
 
     # Every corner placed through its face; a vertex's first placement (face order) is its
     # position, the others measure the closure error.
     fv = _corners(cp)
-    x, y = coords[fv, 0], coords[fv, 1]  # (F, K)
-    img = np.stack(
-        [
-            a[0][:, None] * x + a[1][:, None] * y + t[0][:, None],
-            a[2][:, None] * x + a[3][:, None] * y + t[1][:, None],
-        ],
-        axis=-1,
-    ).reshape(-1, 2)
+    img = (coords[fv] @ mats.transpose(0, 2, 1) + trans[:, None]).reshape(-1, 2)
     ids = fv.ravel()
     verts, first = np.unique(ids, return_index=True)
     v_pos = np.full((cp.n_vertices, 2), np.nan)
@@ -135,7 +118,7 @@ def flat_geometry(cp: CreasePattern, folded: np.ndarray, *, root_face: int = 0) 
     err = np.zeros(cp.n_vertices)
     np.maximum.at(err, ids, d)
     worst = int(np.argmax(err)) if err.max(initial=0.0) > 0 else -1
-    det = a[0] * a[3] - a[1] * a[2]
+    det = mats[:, 0, 0] * mats[:, 1, 1] - mats[:, 0, 1] * mats[:, 1, 0]
     return FlatGeometry(
         faces_matrix=mats,
         faces_translation=trans,

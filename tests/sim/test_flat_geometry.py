@@ -4,7 +4,7 @@
 pass; ``reference_geometry.reference_flat_geometry`` is the plain walk. On the fixtures'
 crease patterns (every root face of the small ones), on patterns whose creases do not
 close (random subsets of creases folded), and on random foldings, both give the same
-transforms, orientations, vertex positions, closure error and worst vertex.
+transforms (bit for bit), orientations, vertex positions, closure error and worst vertex.
 """
 
 from __future__ import annotations
@@ -28,10 +28,9 @@ FILES = sorted((FIXTURES / "flat-folder").glob("*.fold")) + sorted(
 def _same(cp: CreasePattern, folded: np.ndarray, root: int) -> None:
     got = flat_geometry(cp, folded, root_face=root)
     ref = reference_flat_geometry(cp, folded, root_face=root)
-    np.testing.assert_allclose(got.faces_matrix, ref.faces_matrix, rtol=0, atol=1e-12)
-    np.testing.assert_allclose(
-        got.faces_translation, ref.faces_translation, rtol=0, atol=1e-12 * cp.scale
-    )
+    # bit for bit, the signs of zeros included (later steps read them)
+    assert got.faces_matrix.tobytes() == ref.faces_matrix.tobytes()
+    assert got.faces_translation.tobytes() == ref.faces_translation.tobytes()
     np.testing.assert_array_equal(got.faces_orientation, ref.faces_orientation)
     np.testing.assert_allclose(
         got.vertices_coords, ref.vertices_coords, rtol=0, atol=1e-12 * cp.scale
