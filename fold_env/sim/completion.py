@@ -414,6 +414,9 @@ class _Search:
     best_alpha: np.ndarray | None = None
     first_fail: LineFoldOutcome | None = None
     frontier: list[int] = field(default_factory=list)
+    #: stop a vertex's option loop at the first option past the bound (the same nodes,
+    #: counts and result as trying them all; False only in the test that checks that)
+    skip_ahead: bool = True
 
     def __post_init__(self) -> None:
         st, cp = self.state, self.state.cp
@@ -610,12 +613,26 @@ class _Search:
         rest_after = rest - drest
         dfs = self._dfs
         i1 = i + 1
-        for odc, odn, values in opts:
+        skip = self.skip_ahead
+        for idx, (odc, odn, values) in enumerate(opts):
             self.nodes += 1
             if self.nodes > max_nodes:
                 self.capped = True
                 self.stuck.add(v)
                 return
+            best = self.best
+            if skip and best is not None and (dc + odc + rest_after, dn + odn) >= best:
+                # The child would return at its bound, and so would every later one: the
+                # options come in cost order, so their bounds only grow. Count them as
+                # the plain loop does (one node each, the cap as it would fall) and stop.
+                left = len(opts) - idx - 1
+                if self.nodes + left > max_nodes:
+                    self.nodes = max_nodes + 1
+                    self.capped = True
+                    self.stuck.add(v)
+                    return
+                self.nodes += left
+                break
             if on_line is not None:
                 mask = centres
                 for k in new:

@@ -372,3 +372,67 @@ def test_flat_fold_tables_hold_exactly_the_local_assignments_that_fold_flat(
         assert len(direct) > 1
         checked += 1
     assert checked >= 5
+
+
+def test_skipping_past_the_bound_changes_nothing(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The option loop stops at the first option past the bound (``_Search.skip_ahead``):
+    the same outcome, and the same node and refold counts, as trying every option. On the
+    crane's compound steps and on every compound op seeded at a sample of creases of its
+    states (valid, failing, and capped searches: a small node cap makes some hit it)."""
+    from fold_env.sim import completion
+    from fold_env.tasks import get_instance, list_instances
+
+    inst = get_instance(list_instances(category="crane", split="train")[0])
+    rng = np.random.default_rng(0)
+    creases = np.flatnonzero(rho_any(inst))
+    cases = [
+        (s, a) for s, a in zip(inst.states, inst.actions, strict=False) if a.op.value in COMPOUND
+    ]
+    for k in (4, 8, 12):
+        for e in rng.choice(creases, 4, replace=False).tolist():
+            for op in ("collapse", "squash", "petal"):
+                cases.append(
+                    (inst.states[k], FoldAction.make(op, edge=e, side="left", scope="all"))
+                )
+
+    def run_all(skip: bool, nodes: int) -> list:
+        runs: list = []
+        orig_post = completion._Search.__post_init__
+        orig_run = completion._Search.run
+
+        def post(self):  # type: ignore[no-untyped-def]
+            orig_post(self)
+            self.skip_ahead = skip
+
+        def run(self):  # type: ignore[no-untyped-def]
+            orig_run(self)
+            runs.append((self.nodes, self.checks, self.capped, sorted(self.stuck), self.best))
+
+        monkeypatch.setattr(completion._Search, "__post_init__", post)
+        monkeypatch.setattr(completion._Search, "run", run)
+        out = []
+        for state, action in cases:
+            completion.clear_caches()
+            r = complete(
+                state, int(action.edge), action.op, action.side, limits=SearchLimits(nodes=nodes)
+            )
+            out.append((r.valid, r.reason, r.attribution, r.state))
+        monkeypatch.undo()
+        return out, runs
+
+    for nodes in (SearchLimits().nodes, 2_000):
+        fast, fast_runs = run_all(True, nodes)
+        slow, slow_runs = run_all(False, nodes)
+        assert fast_runs == slow_runs
+        for (va, ra, aa, sa), (vb, rb, ab, sb) in zip(fast, slow, strict=True):
+            assert (va, ra, aa) == (vb, rb, ab) and sa == sb
+    assert any(r[2] for r in fast_runs)  # the small cap was hit
+    assert any(v for v, *_ in fast) and not all(v for v, *_ in fast)
+
+
+COMPOUND = {"collapse", "squash", "petal", "rabbit_ear", "sink"}
+
+
+def rho_any(inst) -> np.ndarray:  # type: ignore[no-untyped-def]
+    """Edges creased in some state of the instance (seeds a compound op accepts)."""
+    return np.any([s.rho > 0 for s in inst.states], axis=0)
