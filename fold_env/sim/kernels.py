@@ -14,7 +14,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-__all__ = ["compiled", "lines_cut_faces", "new_overlaps"]
+__all__ = ["compiled", "fold_finish", "lines_cut_faces", "new_overlaps", "side_of_faces"]
 
 _COMPILED: dict[str, Callable] = {}
 
@@ -196,4 +196,137 @@ def lines_cut_faces(
         np.ascontiguousarray(ev1, dtype=np.int64),
         fv_t,
         float(margin),
+    )
+
+
+def _fold_finish(
+    old_p: np.ndarray,
+    old_a: np.ndarray,
+    moving: np.ndarray,
+    fa: np.ndarray,
+    fb: np.ndarray,
+    n_f: int,
+    towards: int,
+    hinges: np.ndarray,
+    ef0: np.ndarray,
+    ef1: np.ndarray,
+    alpha: np.ndarray,
+    rho: np.ndarray,
+    orient: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    # kept pairs (both faces in one part; M's turned over) and the new ones, sorted by key
+    n_keep = 0
+    for k in range(len(old_p)):
+        if moving[old_p[k, 0]] == moving[old_p[k, 1]]:
+            n_keep += 1
+    keys = np.empty(n_keep + len(fa), dtype=np.int64)
+    vals = np.empty(n_keep + len(fa), dtype=np.int8)
+    j = 0
+    for k in range(len(old_p)):
+        i0, i1 = old_p[k, 0], old_p[k, 1]
+        if moving[i0] == moving[i1]:
+            keys[j] = i0 * n_f + i1
+            vals[j] = -old_a[k] if moving[i0] else old_a[k]
+            j += 1
+    for k in range(len(fa)):
+        lo, hi = min(fa[k], fb[k]), max(fa[k], fb[k])
+        keys[j] = lo * n_f + hi
+        vals[j] = towards if moving[lo] else -towards
+        j += 1
+    order = np.argsort(keys, kind="mergesort")
+    keys, vals = keys[order], vals[order]
+    pairs = np.empty((len(keys), 2), dtype=np.int64)
+    for k in range(len(keys)):
+        pairs[k, 0] = keys[k] // n_f
+        pairs[k, 1] = keys[k] % n_f
+    # a reflection turns each moved face over; the hinges' new angles follow the stacking
+    new_orient = orient.copy()
+    for f in range(len(moving)):
+        if moving[f]:
+            new_orient[f] = -orient[f]
+    new_alpha = alpha.copy()
+    for h in hinges:
+        if abs(alpha[h]) >= 180.0 - 1e-9:
+            new_alpha[h] = 0.0
+        else:
+            a = ef0[h]
+            fixed = ef1[h] if moving[a] else a
+            new_alpha[h] = new_orient[fixed] * (180.0 * towards)
+    new_rho = np.empty_like(rho)
+    for e in range(len(rho)):
+        new_rho[e] = max(rho[e], abs(new_alpha[e]) * (1.0 / 180.0))
+    return keys, vals, pairs, new_alpha, new_rho, new_orient
+
+
+def fold_finish(
+    old_p: np.ndarray,
+    old_a: np.ndarray,
+    moving: np.ndarray,
+    fa: np.ndarray,
+    fb: np.ndarray,
+    n_f: int,
+    towards: int,
+    hinges: np.ndarray,
+    ef0: np.ndarray,
+    ef1: np.ndarray,
+    alpha: np.ndarray,
+    rho: np.ndarray,
+    orient: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The rest of a simple fold's new state from its new overlaps ``fa`` (moved) × ``fb``
+    (fixed): the sorted pair keys and their orders (pairs inside one part kept, the moving
+    part's turned over; a new pair's moved face on top iff it swings towards +z), the
+    pairs, the angles (each hinge ±180 by its fixed face's side, or 0 if it was folded),
+    the crease memory ρ = max(ρ, |α|/180) and the orientations (moved faces turned over).
+    """
+    return compiled(_fold_finish)(
+        np.ascontiguousarray(old_p, dtype=np.int64).reshape(-1, 2),
+        np.ascontiguousarray(old_a, dtype=np.int8),
+        np.ascontiguousarray(moving, dtype=np.bool_),
+        fa,
+        fb,
+        int(n_f),
+        int(towards),
+        np.ascontiguousarray(hinges, dtype=np.int64),
+        ef0,
+        ef1,
+        np.ascontiguousarray(alpha, dtype=np.float64),
+        np.ascontiguousarray(rho, dtype=np.float64),
+        np.ascontiguousarray(orient, dtype=np.int8),
+    )
+
+
+def _side_of_faces(
+    vf: np.ndarray, nx: float, ny: float, d: float, tol: float, fv_t: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    n_v = vf.shape[0]
+    s = np.empty(n_v)
+    for v in range(n_v):
+        x = vf[v, 0] * nx + vf[v, 1] * ny
+        x -= d
+        s[v] = 0.0 if abs(x) <= tol else x
+    k_max, n_f = fv_t.shape
+    side = np.zeros(n_f, dtype=np.int8)
+    for f in range(n_f):
+        lo = hi = s[fv_t[0, f]]
+        for k in range(1, k_max):
+            x = s[fv_t[k, f]]
+            lo = min(lo, x)
+            hi = max(hi, x)
+        side[f] = (1 if lo >= 0 else 0) - (1 if hi <= 0 else 0)
+    return side, s
+
+
+def side_of_faces(
+    vf: np.ndarray, n: np.ndarray, d: float, tol: float, fv_t: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Per face +1 / −1 / 0 (on the positive side, the negative one, crossed) of the line
+    n·x = d, and per vertex its signed distance (0 within ``tol``)."""
+    return compiled(_side_of_faces)(
+        np.ascontiguousarray(vf, dtype=np.float64),
+        float(n[0]),
+        float(n[1]),
+        float(d),
+        float(tol),
+        fv_t,
     )

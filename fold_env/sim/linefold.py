@@ -43,7 +43,8 @@ from .constraints import (
     constraint_tables,
 )
 from .flat import FlatGeometry, padded_cycles
-from .kernels import lines_cut_faces, new_overlaps
+from .kernels import fold_finish, lines_cut_faces, new_overlaps
+from .kernels import side_of_faces as kernel_side_of_faces
 from .reasons import Attribution, Reason
 from .state import (
     FoldState,
@@ -95,14 +96,12 @@ def side_of_faces(state: FoldState, n: np.ndarray, d: float) -> tuple[np.ndarray
     cp = state.cp
     tol = ON_LINE_RTOL * cp.scale
     vf = state.vertices_folded
-    s = vf[:, 0] * float(n[0]) + vf[:, 1] * float(n[1])
-    s -= d
-    s[np.abs(s) <= tol] = 0.0
     if cp.n_faces == 0:
+        s = vf[:, 0] * float(n[0]) + vf[:, 1] * float(n[1]) - d
+        s[np.abs(s) <= tol] = 0.0
         return np.zeros(0, dtype=np.int8), s
-    vals = s.take(_cp_geometry(cp).fv_t)  # (K, F), padded with repeated corners
-    side = (vals.min(axis=0) >= 0).view(np.int8) - (vals.max(axis=0) <= 0).view(np.int8)
-    return side, s
+    # one compiled pass (kernels.py); padded face cycles repeat a corner, harmless here
+    return kernel_side_of_faces(vf, n, d, tol, _cp_geometry(cp).fv_t)
 
 
 #: Margin (relative to the CP's scale) of :func:`lines_clearly_cut`: 100x the on-line
@@ -822,36 +821,27 @@ def _incremental_fold(
     if found is None:
         return "two faces overlap by a sliver"
     fa, fb = found
-    first = np.minimum(fa, fb)
-    new_keys = first * n_f + np.maximum(fa, fb)
-    new_above = np.where(moving.take(first), towards, -towards).astype(np.int8)
 
-    # -- kept pairs: the fixed part's as they were, M's turned over
-    old_p = state.pairs
-    if len(old_p):
-        mi = moving.take(old_p[:, 0])
-        keep = mi == moving.take(old_p[:, 1])
-        old_a = state.above[keep]
-        keys = np.concatenate([(old_p[:, 0] * n_f + old_p[:, 1])[keep], new_keys])
-        vals = np.concatenate([np.where(mi[keep], -old_a, old_a).astype(np.int8), new_above])
-        order = keys.argsort(kind="stable")
-        keys, vals = keys.take(order), vals.take(order)
-    else:
-        order = new_keys.argsort(kind="stable")
-        keys, vals = new_keys.take(order), new_above.take(order)
-
-    # -- hinge crease angles (step 5): the moving face lies above the fixed one iff M
-    # swings towards +z, so V iff that is the fixed face's front side
-    was_folded = np.abs(state.alpha.take(hinges)) >= 180.0 - 1e-9
-    h_a = geo.ef0.take(hinges)  # hinges have both faces
-    h_fix = np.where(moving.take(h_a), geo.ef1.take(hinges), h_a)
-    # a reflection turns each moved face over (det −1): exactly the old signs, negated
-    orient = state.faces_orientation.copy()
-    orient[mov] = -orient[mov]
-    alpha = state.alpha.copy()
-    turned = orient.take(h_fix) * (180.0 * towards)  # ±180 exactly: orientations are ±1
-    turned[was_folded] = 0.0
-    alpha[hinges] = turned
+    # -- the rest in one compiled call (kernels.fold_finish): kept pairs (the fixed part's
+    # as they were, M's turned over) and the new ones (M above iff it swings towards +z),
+    # sorted; each hinge's angle (step 5: V iff the moving face lies on the fixed face's
+    # front side, 0 if it was folded); ρ; the orientations (a reflection turns each moved
+    # face over, det −1: exactly the old signs, negated)
+    keys, vals, pairs, alpha, rho, orient = fold_finish(
+        state.pairs,
+        state.above,
+        moving,
+        fa,
+        fb,
+        n_f,
+        towards,
+        hinges,
+        geo.ef0,
+        geo.ef1,
+        state.alpha,
+        state.rho,
+        state.faces_orientation,
+    )
 
     if verify:
         bad = _hinge_violations(
@@ -871,9 +861,6 @@ def _incremental_fold(
                     message=f"the folded paper would pass through itself ({kind})",
                 ),
             )
-    pairs = np.empty((len(keys), 2), dtype=np.int64)
-    np.divmod(keys, n_f, out=(pairs[:, 0], pairs[:, 1]))
-    rho = np.maximum(state.rho, np.abs(alpha) * (1.0 / 180.0))
     for arr in (alpha, rho, mats, trans, pairs, vals, vf, orient):
         arr.setflags(write=False)  # all fresh and contiguous: what evolve's freezing does
     new_state = _raw_state(

@@ -180,3 +180,41 @@ def test_lines_clearly_cut_equals_numpy_on_expert_states(category: str) -> None:
         n_cut += int(ref.sum())
     assert 0 < n_cut < len(creases) * len(inst.states)  # both answers occur
     assert len(linefold.lines_clearly_cut(inst.start, creases[:0])) == 0
+
+
+def numpy_side_of_faces(state: FoldState, n: np.ndarray, d: float) -> tuple[np.ndarray, np.ndarray]:
+    """The numpy version of :func:`fold_env.sim.linefold.side_of_faces` (reference)."""
+    cp = state.cp
+    tol = linefold.ON_LINE_RTOL * cp.scale
+    vf = state.vertices_folded
+    s = vf[:, 0] * float(n[0]) + vf[:, 1] * float(n[1])
+    s -= d
+    s[np.abs(s) <= tol] = 0.0
+    vals = s.take(linefold._cp_geometry(cp).fv_t)
+    side = (vals.min(axis=0) >= 0).view(np.int8) - (vals.max(axis=0) <= 0).view(np.int8)
+    return side, s
+
+
+@pytest.mark.parametrize("category", ["dog_face", "crane", "miura_ori"])
+def test_side_of_faces_equals_numpy_bit_for_bit(category: str) -> None:
+    """On every expert state, for the line through every crease (on it: distances exactly
+    0) and for random lines, the kernel's distances have the numpy version's very bits."""
+    from fold_env.tasks import get_instance, list_instances
+
+    inst = get_instance(list_instances(category=category, split="train")[0])
+    rng = np.random.default_rng(1)
+    ev = inst.cp.edges_vertices
+    crossed = 0
+    for state in inst.states:
+        vf = state.vertices_folded
+        lines = [linefold.line_through(vf[u], vf[v]) for u, v in ev[: min(len(ev), 40)]]
+        for _ in range(10):
+            a = rng.uniform(0, 2 * np.pi)
+            n = np.array([np.cos(a), np.sin(a)])
+            lines.append((n, float(n @ rng.uniform(-0.2, 1.2, 2))))
+        for n, d in lines:
+            side, s = linefold.side_of_faces(state, n, d)
+            ref_side, ref_s = numpy_side_of_faces(state, n, d)
+            assert side.tobytes() == ref_side.tobytes() and s.tobytes() == ref_s.tobytes()
+            crossed += int((side == 0).sum())
+    assert crossed > 0
