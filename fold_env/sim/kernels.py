@@ -14,7 +14,15 @@ from collections.abc import Callable
 
 import numpy as np
 
-__all__ = ["compiled", "fold_finish", "lines_cut_faces", "new_overlaps", "side_of_faces"]
+__all__ = [
+    "compiled",
+    "fold_finish",
+    "hinges_clear",
+    "lines_cut_faces",
+    "new_overlaps",
+    "place_vertices",
+    "side_of_faces",
+]
 
 _COMPILED: dict[str, Callable] = {}
 
@@ -329,4 +337,87 @@ def side_of_faces(
         float(d),
         float(tol),
         fv_t,
+    )
+
+
+def _place_vertices(
+    first: np.ndarray, xy: np.ndarray, mats: np.ndarray, trans: np.ndarray
+) -> np.ndarray:
+    n_v = len(first)
+    out = np.empty((n_v, 2))
+    for v in range(n_v):
+        f = first[v]
+        x, y = xy[0, v], xy[1, v]
+        out[v, 0] = mats[f, 0, 0] * x + mats[f, 0, 1] * y + trans[f, 0]
+        out[v, 1] = mats[f, 1, 0] * x + mats[f, 1, 1] * y + trans[f, 1]
+    return out
+
+
+def place_vertices(
+    first: np.ndarray, xy: np.ndarray, mats: np.ndarray, trans: np.ndarray
+) -> np.ndarray:
+    """``A x + t`` of each vertex through its face ``first[v]`` (``xy``: ``(2, V)`` paper
+    coordinates), written out per coordinate in the order ``a0 x + a1 y + t``."""
+    return compiled(_place_vertices)(
+        first,
+        xy,
+        np.ascontiguousarray(mats, dtype=np.float64),
+        np.ascontiguousarray(trans, dtype=np.float64),
+    )
+
+
+def _hinges_clear(
+    on_l: np.ndarray,
+    vf: np.ndarray,
+    nx: float,
+    ny: float,
+    ev0: np.ndarray,
+    ev1: np.ndarray,
+    side: np.ndarray,
+    touch: float,
+) -> bool:
+    for f in range(len(side)):
+        if side[f] == 0:
+            return False
+    m = 0
+    for e in range(len(on_l)):
+        if on_l[e]:
+            m += 1
+    t0 = np.empty(m)
+    t1 = np.empty(m)
+    j = 0
+    for e in range(len(on_l)):
+        if on_l[e]:
+            tu = vf[ev0[e], 0] * -ny + vf[ev0[e], 1] * nx
+            tv = vf[ev1[e], 0] * -ny + vf[ev1[e], 1] * nx
+            t0[j], t1[j] = min(tu, tv), max(tu, tv)
+            j += 1
+    for a in range(m):
+        for b in range(a + 1, m):
+            if min(t1[a], t1[b]) - max(t0[a], t0[b]) > touch:
+                return False
+    return True
+
+
+def hinges_clear(
+    on_l: np.ndarray,
+    vf: np.ndarray,
+    n: np.ndarray,
+    ev0: np.ndarray,
+    ev1: np.ndarray,
+    side: np.ndarray,
+    touch: float,
+) -> bool:
+    """True when a simple fold's hinges have nothing to run into: no face is crossed by the
+    fold line (``side`` has no 0) and no two of the edges ``on_l`` (interior, on the line)
+    overlap along it by more than ``touch`` (positions along the line n⊥·x)."""
+    return compiled(_hinges_clear)(
+        np.ascontiguousarray(on_l, dtype=np.bool_),
+        np.ascontiguousarray(vf, dtype=np.float64),
+        float(n[0]),
+        float(n[1]),
+        ev0,
+        ev1,
+        np.ascontiguousarray(side, dtype=np.int8),
+        float(touch),
     )

@@ -43,7 +43,7 @@ from .constraints import (
     constraint_tables,
 )
 from .flat import FlatGeometry, padded_cycles
-from .kernels import fold_finish, lines_cut_faces, new_overlaps
+from .kernels import fold_finish, hinges_clear, lines_cut_faces, new_overlaps
 from .kernels import side_of_faces as kernel_side_of_faces
 from .reasons import Attribution, Reason
 from .state import (
@@ -929,22 +929,17 @@ def _hinge_violations(
     spans every crease on L it overlaps (taco-tortilla, or tortilla-tortilla with C = D).
     """
     ef = cp.edges_faces
-    el = (geo.interior & on_line).nonzero()[0]
+    on_l = geo.interior & on_line
+    # The common case first, in one compiled call: no face is crossed by L and no two
+    # creases on L overlap by more than a touch (the very differences ``ov`` takes below,
+    # pair by pair), so no hinge has anything to run into.
+    if hinges_clear(on_l, vf, n, geo.ev0, geo.ev1, side, touch):
+        return ()
+    el = on_l.nonzero()[0]
     t = vf[:, 0] * -float(n[1]) + vf[:, 1] * float(n[0])  # position along L
     tu, tv = t.take(geo.ev0.take(el)), t.take(geo.ev1.take(el))
     t0, t1 = np.minimum(tu, tv), np.maximum(tu, tv)
     crossed = (side == 0).nonzero()[0]
-    if len(crossed) == 0:
-        # The common case first, in a few calls: no two creases on L overlap by more than
-        # a touch, so no hinge has anything to run into. A sweep over the intervals sorted
-        # by start: the largest overlap of interval j with an earlier one is
-        # min(running max of the earlier ends, its end) - its start, which is the largest
-        # of the very differences ``ov`` takes below (the subtraction is monotone).
-        order = t0.argsort()
-        start, end = t0.take(order), t1.take(order)
-        reach = np.minimum(np.maximum.accumulate(end[:-1]), end[1:])
-        if not np.count_nonzero(reach - start[1:] > touch):
-            return ()
     hp = el.searchsorted(hinges)  # hinges lie on L: their rows in el
     is_h = np.zeros(len(el), dtype=bool)
     is_h[hp] = True

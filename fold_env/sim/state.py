@@ -36,6 +36,7 @@ from typing import Any
 import numpy as np
 
 from ..cp.pattern import CreasePattern
+from .kernels import place_vertices
 
 __all__ = [
     "FoldState",
@@ -238,11 +239,8 @@ def _place_vertices(cp: CreasePattern, mats: np.ndarray, trans: np.ndarray) -> n
     a fold reuse the vertices of the faces it does not move.
     """
     first, xy = _first_faces(cp)
-    n_f = len(mats)
-    m = mats.reshape(n_f, 4).T.take(first, axis=1)  # (4, V): a00, a01, a10, a11
-    t = trans.T.take(first, axis=1)  # (2, V)
-    # both coordinates at once: row k is a_k0 x + a_k1 y + t_k, in that order
-    out = np.ascontiguousarray((m[0::2] * xy[0] + m[1::2] * xy[1] + t).T)
+    # one compiled pass (kernels.py): a_k0 x + a_k1 y + t_k per coordinate, in that order
+    out = place_vertices(first, xy, mats, trans)
     unplaced = _UNPLACED.get(cp)
     if unplaced is not None:
         out[unplaced] = 0.0

@@ -218,3 +218,84 @@ def test_side_of_faces_equals_numpy_bit_for_bit(category: str) -> None:
             assert side.tobytes() == ref_side.tobytes() and s.tobytes() == ref_s.tobytes()
             crossed += int((side == 0).sum())
     assert crossed > 0
+
+
+def numpy_place_vertices(cp, mats: np.ndarray, trans: np.ndarray) -> np.ndarray:  # type: ignore[no-untyped-def]
+    """The numpy version of ``state._place_vertices`` (reference)."""
+    from fold_env.sim.state import _UNPLACED, _first_faces
+
+    first, xy = _first_faces(cp)
+    n_f = len(mats)
+    m = mats.reshape(n_f, 4).T.take(first, axis=1)
+    t = trans.T.take(first, axis=1)
+    out = np.ascontiguousarray((m[0::2] * xy[0] + m[1::2] * xy[1] + t).T)
+    unplaced = _UNPLACED.get(cp)
+    if unplaced is not None:
+        out[unplaced] = 0.0
+    return out
+
+
+def numpy_hinges_clear(on_l, vf, n, ev0, ev1, side, touch) -> bool:  # type: ignore[no-untyped-def]
+    """The numpy sweep that ``kernels.hinges_clear`` replaced (reference)."""
+    if (side == 0).any():
+        return False
+    el = on_l.nonzero()[0]
+    t = vf[:, 0] * -float(n[1]) + vf[:, 1] * float(n[0])
+    tu, tv = t.take(ev0.take(el)), t.take(ev1.take(el))
+    t0, t1 = np.minimum(tu, tv), np.maximum(tu, tv)
+    order = t0.argsort()
+    start, end = t0.take(order), t1.take(order)
+    reach = np.minimum(np.maximum.accumulate(end[:-1]), end[1:])
+    return not np.count_nonzero(reach - start[1:] > touch)
+
+
+@pytest.mark.parametrize("category", ["dog_face", "crane", "box_pleat_relief"])
+def test_place_vertices_equals_numpy_bit_for_bit(category: str) -> None:
+    from fold_env.tasks import get_instance, list_instances
+
+    inst = get_instance(list_instances(category=category, split="train")[0])
+    for state in inst.states:
+        got = state_vertices(state)
+        ref = numpy_place_vertices(state.cp, state.faces_matrix, state.faces_translation)
+        assert got.tobytes() == ref.tobytes()
+
+
+def state_vertices(state: FoldState) -> np.ndarray:
+    from fold_env.sim.state import _place_vertices
+
+    return _place_vertices(state.cp, state.faces_matrix, state.faces_translation)
+
+
+def test_hinges_clear_equals_the_numpy_sweep(monkeypatch: pytest.MonkeyPatch) -> None:
+    """On every call of random token folds (three CPs, flat states reached by earlier
+    folds), the compiled check answers as the sweep did; both answers occur."""
+    answers: list[bool] = []
+    inner = linefold.hinges_clear
+
+    def spy(*args):  # type: ignore[no-untyped-def]
+        got = inner(*args)
+        assert got == numpy_hinges_clear(*args)
+        answers.append(got)
+        return got
+
+    monkeypatch.setattr(linefold, "hinges_clear", spy)
+    sim = Level0Sim()
+    rng = random.Random(5)
+    paths = [ROOT / "tests" / "reference_models" / f"{m}.fold" for m in ("dog", "kabuto")]
+    paths.append(ROOT / "fold_env" / "data" / "crane.fold")
+    for path in paths:
+        cp = canonicalize(load(path))[0]
+        creases = np.flatnonzero(~cp.edges_is_boundary).tolist()
+        frontier = [FoldState.initial(cp)]
+        for _ in range(3):
+            reached = []
+            for state in frontier:
+                for _ in range(25):
+                    e = rng.choice(creases)
+                    op = rng.choice(["valley", "mountain"])
+                    side, scope = rng.choice(["left", "right"]), rng.choice(["all", "flap"])
+                    r = sim.step(cp, state, f"{op} e{e} {side} {scope} 180")
+                    if r.valid:
+                        reached.append(r.next_state)
+            frontier = rng.sample(reached, min(4, len(reached))) or frontier
+    assert True in answers and False in answers
