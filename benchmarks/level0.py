@@ -8,7 +8,7 @@ Median step time over repeated runs, on one core, for:
 * how the step time grows with the number of faces (n x n grids with diagonals, folding
   the sheet in half along its middle after folding it in half the other way).
 
-    python benchmarks/level0.py [--repeat 15] [--write]
+    python benchmarks/level0.py [--repeat 201] [--write]
 
 ``--write`` replaces the Level-0 section of docs/benchmarks.md with the printed tables.
 """
@@ -100,7 +100,7 @@ def time_both(cp: CreasePattern, state: FoldState, action: str, repeat: int) -> 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--repeat", type=int, default=51)
+    ap.add_argument("--repeat", type=int, default=201)
     ap.add_argument("--write", action="store_true", help="update docs/benchmarks.md")
     args = ap.parse_args(argv)
     sim = Level0Sim()
@@ -229,15 +229,18 @@ def main(argv: list[str] | None = None) -> int:
             f"ms); a verified compound fold <= 2 ms ({'met' if collapse_ms <= 2 else 'not met'}"
             f" in this run: {collapse_ms:.3f} ms for the collapse row). Simple folds (valley, "
             "mountain, precrease, unfold) maintain the layer order incrementally: only the new "
-            "overlaps between moved and fixed faces (a separating-axis test, one compiled numba "
-            "kernel: fold_env/sim/kernels.py) and only the hinge creases' constraints (see "
-            "linefold._incremental_fold). The 'full rebuild' column is the same step with the "
-            "whole layer problem rebuilt (Level0Sim(incremental=False)), timed in alternating "
-            "blocks of 10 runs with the incremental one. The rest of a simple fold is numpy's "
-            "per-call overhead over some eighty small calls (reflection, side test, hinge check, "
-            "state construction). Collapse and reverse folds still rebuild and solve the layer "
-            "problem in numpy (about half of a collapse is build_layer_problem). The machine is "
-            "a shared 2-core VM: medians, noisy by tens of percent between runs.",
+            "overlaps between moved and fixed faces (a separating-axis test) and only the hinge "
+            "creases' constraints (see linefold._incremental_fold). The overlap test, the side "
+            "test, the vertex placement, the hinge check's common case and the new state's "
+            "pairs and angles are numba kernels (fold_env/sim/kernels.py, "
+            "docs/design/compiled-kernels.md); the reflection stays numpy's @ for its exact "
+            "bits. The 'full rebuild' column is the same step with the whole layer problem "
+            "rebuilt (Level0Sim(incremental=False)), timed in alternating blocks of 10 runs "
+            "with the incremental one. Collapse and reverse folds still rebuild and solve the "
+            "layer problem in numpy (about half of a collapse is build_layer_problem). The "
+            "machine is a shared 2-core VM whose speed drifts by tens of percent within an "
+            "hour (the crane row gave 0.12-0.20 ms in six runs of this code on 2026-12-14); 201 "
+            "repeats per row average over some of that.",
         )
     return 0
 
