@@ -58,6 +58,30 @@ def numpy_new_overlaps(vf, fv_t, nx, ny, mats, mov, fix, touch, clear):  # type:
     return fa, fb
 
 
+def random_folds(seed: int) -> None:
+    """Random token valley / mountain folds (all layers or a flap) on the dog, kabuto and
+    crane CPs, three generations deep from the flat sheet: the calls the kernels see."""
+    sim = Level0Sim()
+    rng = random.Random(seed)
+    paths = [ROOT / "tests" / "reference_models" / f"{m}.fold" for m in ("dog", "kabuto")]
+    paths.append(ROOT / "fold_env" / "data" / "crane.fold")
+    for path in paths:
+        cp = canonicalize(load(path))[0]
+        creases = np.flatnonzero(~cp.edges_is_boundary).tolist()
+        frontier = [FoldState.initial(cp)]
+        for _ in range(3):
+            reached = []
+            for state in frontier:
+                for _ in range(25):
+                    e = rng.choice(creases)
+                    op = rng.choice(["valley", "mountain"])
+                    side, scope = rng.choice(["left", "right"]), rng.choice(["all", "flap"])
+                    r = sim.step(cp, state, f"{op} e{e} {side} {scope} 180")
+                    if r.valid:
+                        reached.append(r.next_state)
+            frontier = rng.sample(reached, min(4, len(reached))) or frontier
+
+
 def _agree(*args) -> bool:  # type: ignore[no-untyped-def]
     got, ref = new_overlaps(*args), numpy_new_overlaps(*args)
     if ref is None or got is None:
@@ -76,25 +100,7 @@ def test_kernel_equals_numpy_on_the_simulators_calls(monkeypatch: pytest.MonkeyP
         return inner(*args)
 
     monkeypatch.setattr(linefold, "new_overlaps", spy)
-    sim = Level0Sim()
-    rng = random.Random(3)
-    paths = [ROOT / "tests" / "reference_models" / f"{m}.fold" for m in ("dog", "kabuto")]
-    paths.append(ROOT / "fold_env" / "data" / "crane.fold")
-    for path in paths:
-        cp = canonicalize(load(path))[0]
-        creases = np.flatnonzero(~cp.edges_is_boundary).tolist()
-        frontier = [FoldState.initial(cp)]
-        for _ in range(3):
-            reached = []
-            for state in frontier:
-                for _ in range(25):
-                    e = rng.choice(creases)
-                    op = rng.choice(["valley", "mountain"])
-                    side, scope = rng.choice(["left", "right"]), rng.choice(["all", "flap"])
-                    r = sim.step(cp, state, f"{op} e{e} {side} {scope} 180")
-                    if r.valid:
-                        reached.append(r.next_state)
-            frontier = rng.sample(reached, min(4, len(reached))) or frontier
+    random_folds(seed=3)
     assert len(calls) > 100 and sum(calls) > 50  # many calls, most with overlaps found
 
 
@@ -279,23 +285,5 @@ def test_hinges_clear_equals_the_numpy_sweep(monkeypatch: pytest.MonkeyPatch) ->
         return got
 
     monkeypatch.setattr(linefold, "hinges_clear", spy)
-    sim = Level0Sim()
-    rng = random.Random(5)
-    paths = [ROOT / "tests" / "reference_models" / f"{m}.fold" for m in ("dog", "kabuto")]
-    paths.append(ROOT / "fold_env" / "data" / "crane.fold")
-    for path in paths:
-        cp = canonicalize(load(path))[0]
-        creases = np.flatnonzero(~cp.edges_is_boundary).tolist()
-        frontier = [FoldState.initial(cp)]
-        for _ in range(3):
-            reached = []
-            for state in frontier:
-                for _ in range(25):
-                    e = rng.choice(creases)
-                    op = rng.choice(["valley", "mountain"])
-                    side, scope = rng.choice(["left", "right"]), rng.choice(["all", "flap"])
-                    r = sim.step(cp, state, f"{op} e{e} {side} {scope} 180")
-                    if r.valid:
-                        reached.append(r.next_state)
-            frontier = rng.sample(reached, min(4, len(reached))) or frontier
+    random_folds(seed=5)
     assert True in answers and False in answers
