@@ -793,8 +793,10 @@ def _incremental_fold(
 
     The full path (:func:`~fold_env.sim.constraints.build_layer_problem` over the whole
     state) stays the reference: the property tests compare both on random programs.
-    Every step here is a fixed handful of numpy calls (no Python loop over faces or
-    pairs): at tens of faces their per-call overhead, not the arithmetic, is the cost.
+    At tens of faces numpy's per-call overhead, not the arithmetic, was the cost, so the
+    overlap test, the new state's pairs and angles and the hinge check's common case are
+    compiled kernels (:mod:`fold_env.sim.kernels`), each checked against the numpy code it
+    replaced (``tests/sim/test_kernels.py``).
     """
     if not _layers_checked(state):
         return "the state's layers are not known to be checked"
