@@ -239,8 +239,7 @@ def main(argv: list[str] | None = None) -> int:
             "with the incremental one. Collapse and reverse folds still rebuild and solve the "
             "layer problem in numpy (about half of a collapse is build_layer_problem). The "
             "machine is a shared 2-core VM whose speed drifts by tens of percent within an "
-            "hour (the crane row gave 0.12-0.20 ms in six runs of this code on 2026-12-14); 201 "
-            "repeats per row average over some of that.",
+            "hour; 201 repeats per row average over some of that.",
         )
     return 0
 

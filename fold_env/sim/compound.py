@@ -39,7 +39,7 @@ import numpy as np
 
 from ..cp.pattern import CreasePattern
 from .flat import flat_geometry
-from .linefold import LineFoldOutcome, geometry_of, layer_assignment
+from .linefold import LineFoldOutcome, geometry_of, layer_assignment, old_orders
 from .reasons import Attribution, Reason
 from .state import FoldState, _mark_layers_checked
 
@@ -196,7 +196,7 @@ def refold(
     # fixed), or moved by one rigid motion (the old order, turned over if it flips, is
     # strongly preferred); array-wise over the pairs, in their (sorted) order.
     i, j = pairs[:, 0], pairs[:, 1]
-    before = _old_orders(state, pairs)
+    before = old_orders(state, pairs).astype(np.int64)
     is_new = before == 0
     kept = ~is_new & same[i] & same[j]
     rigid = (
@@ -333,23 +333,6 @@ def _new_pair_preferences(
     y = np.where(height[i] > height[j], 1, -1)
     keep = across | both
     return _pair_dict(new_pairs[keep], np.where(across, x, y)[keep])
-
-
-def _old_orders(state: FoldState, pairs: np.ndarray) -> np.ndarray:
-    """The state's order of each pair (+1 / -1), 0 where it had none."""
-    n_f = state.cp.n_faces
-    old_p = np.asarray(state.pairs, dtype=np.int64).reshape(-1, 2)
-    out = np.zeros(len(pairs), dtype=np.int64)
-    if len(old_p) == 0 or len(pairs) == 0:
-        return out
-    keys = old_p[:, 0] * n_f + old_p[:, 1]
-    order = np.argsort(keys, kind="stable")
-    sk = keys[order]
-    q = pairs[:, 0] * n_f + pairs[:, 1]
-    k = np.minimum(np.searchsorted(sk, q), len(sk) - 1)
-    hit = sk[k] == q
-    out[hit] = np.asarray(state.above, dtype=np.int64)[order[k[hit]]]
-    return out
 
 
 def _pair_dict(pairs: np.ndarray, values: np.ndarray) -> dict[tuple[int, int], int]:

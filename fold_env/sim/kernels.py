@@ -3,13 +3,15 @@
 At tens of faces a simple fold's numpy version costs numpy's per-call overhead, not its
 arithmetic (a hundred small array calls). A kernel does the same test in one call. Kernels
 take and return plain arrays and hold no state. numba is imported and the kernel compiled
-(or loaded from numba's cache) on the first call, so importing the simulator stays cheap.
+(or loaded from numba's cache) on the first call (:func:`kernel`), so importing the
+simulator stays cheap; a few kernels have a thin wrapper that adapts their arguments.
 The numpy version each one replaced stays in the tests as its reference
 (``tests/sim/test_kernels.py``); ``docs/design/compiled-kernels.md`` says why numba.
 """
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 
 import numpy as np
@@ -18,6 +20,7 @@ __all__ = [
     "compiled",
     "fold_finish",
     "hinges_clear",
+    "kernel",
     "lines_cut_faces",
     "new_overlaps",
     "place_vertices",
@@ -25,6 +28,17 @@ __all__ = [
 ]
 
 _COMPILED: dict[str, Callable] = {}
+
+
+def kernel(fn: Callable) -> Callable:
+    """``fn`` (plain arrays and numbers in, out) as a kernel: compiled by numba on its
+    first call, then called directly (:func:`compiled`)."""
+
+    @functools.wraps(fn)
+    def call(*args: object) -> object:
+        return compiled(fn)(*args)
+
+    return call
 
 
 def compiled(fn: Callable) -> Callable:
@@ -166,9 +180,12 @@ def new_overlaps(
     return None if status else (fa, fb)
 
 
-def _lines_cut_faces(
+@kernel
+def lines_cut_faces(
     vf: np.ndarray, ev0: np.ndarray, ev1: np.ndarray, fv_t: np.ndarray, margin: float
 ) -> np.ndarray:
+    """Per segment ``vf[ev0[i]] -> vf[ev1[i]]``: does the line through it have a face with
+    a corner more than ``margin`` on each side (``fv_t``: padded face cycles ``(K, F)``)?"""
     k_max, n_f = fv_t.shape
     n_v = vf.shape[0]
     out = np.zeros(len(ev0), dtype=np.bool_)
@@ -193,21 +210,8 @@ def _lines_cut_faces(
     return out
 
 
-def lines_cut_faces(
-    vf: np.ndarray, ev0: np.ndarray, ev1: np.ndarray, fv_t: np.ndarray, margin: float
-) -> np.ndarray:
-    """Per segment ``vf[ev0[i]] -> vf[ev1[i]]``: does the line through it have a face with
-    a corner more than ``margin`` on each side (``fv_t``: padded face cycles ``(K, F)``)?"""
-    return compiled(_lines_cut_faces)(
-        np.ascontiguousarray(vf, dtype=np.float64),
-        np.ascontiguousarray(ev0, dtype=np.int64),
-        np.ascontiguousarray(ev1, dtype=np.int64),
-        fv_t,
-        float(margin),
-    )
-
-
-def _fold_finish(
+@kernel
+def fold_finish(
     old_p: np.ndarray,
     old_a: np.ndarray,
     moving: np.ndarray,
@@ -222,6 +226,12 @@ def _fold_finish(
     rho: np.ndarray,
     orient: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The rest of a simple fold's new state from its new overlaps ``fa`` (moved) × ``fb``
+    (fixed): the sorted pair keys and their orders (pairs inside one part kept, the moving
+    part's turned over; a new pair's moved face on top iff it swings towards +z), the
+    pairs, the angles (each hinge ±180 by its fixed face's side, or 0 if it was folded),
+    the crease memory ρ = max(ρ, |α|/180) and the orientations (moved faces turned over).
+    """
     # kept pairs (both faces in one part; M's turned over) and the new ones, sorted by key
     n_keep = 0
     for k in range(len(old_p)):
@@ -266,44 +276,6 @@ def _fold_finish(
     return keys, vals, pairs, new_alpha, new_rho, new_orient
 
 
-def fold_finish(
-    old_p: np.ndarray,
-    old_a: np.ndarray,
-    moving: np.ndarray,
-    fa: np.ndarray,
-    fb: np.ndarray,
-    n_f: int,
-    towards: int,
-    hinges: np.ndarray,
-    ef0: np.ndarray,
-    ef1: np.ndarray,
-    alpha: np.ndarray,
-    rho: np.ndarray,
-    orient: np.ndarray,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """The rest of a simple fold's new state from its new overlaps ``fa`` (moved) × ``fb``
-    (fixed): the sorted pair keys and their orders (pairs inside one part kept, the moving
-    part's turned over; a new pair's moved face on top iff it swings towards +z), the
-    pairs, the angles (each hinge ±180 by its fixed face's side, or 0 if it was folded),
-    the crease memory ρ = max(ρ, |α|/180) and the orientations (moved faces turned over).
-    """
-    return compiled(_fold_finish)(
-        np.ascontiguousarray(old_p, dtype=np.int64).reshape(-1, 2),
-        np.ascontiguousarray(old_a, dtype=np.int8),
-        np.ascontiguousarray(moving, dtype=np.bool_),
-        fa,
-        fb,
-        int(n_f),
-        int(towards),
-        np.ascontiguousarray(hinges, dtype=np.int64),
-        ef0,
-        ef1,
-        np.ascontiguousarray(alpha, dtype=np.float64),
-        np.ascontiguousarray(rho, dtype=np.float64),
-        np.ascontiguousarray(orient, dtype=np.int8),
-    )
-
-
 def _side_of_faces(
     vf: np.ndarray, nx: float, ny: float, d: float, tol: float, fv_t: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -340,9 +312,12 @@ def side_of_faces(
     )
 
 
-def _place_vertices(
+@kernel
+def place_vertices(
     first: np.ndarray, xy: np.ndarray, mats: np.ndarray, trans: np.ndarray
 ) -> np.ndarray:
+    """``A x + t`` of each vertex through its face ``first[v]`` (``xy``: ``(2, V)`` paper
+    coordinates), written out per coordinate in the order ``a0 x + a1 y + t``."""
     n_v = len(first)
     out = np.empty((n_v, 2))
     for v in range(n_v):
@@ -351,19 +326,6 @@ def _place_vertices(
         out[v, 0] = mats[f, 0, 0] * x + mats[f, 0, 1] * y + trans[f, 0]
         out[v, 1] = mats[f, 1, 0] * x + mats[f, 1, 1] * y + trans[f, 1]
     return out
-
-
-def place_vertices(
-    first: np.ndarray, xy: np.ndarray, mats: np.ndarray, trans: np.ndarray
-) -> np.ndarray:
-    """``A x + t`` of each vertex through its face ``first[v]`` (``xy``: ``(2, V)`` paper
-    coordinates), written out per coordinate in the order ``a0 x + a1 y + t``."""
-    return compiled(_place_vertices)(
-        first,
-        xy,
-        np.ascontiguousarray(mats, dtype=np.float64),
-        np.ascontiguousarray(trans, dtype=np.float64),
-    )
 
 
 def _hinges_clear(

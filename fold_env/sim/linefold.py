@@ -330,6 +330,25 @@ def fold_along_line(
     return LineFoldOutcome(True, Reason.OK, state=new_state, moving=moving, hinges=hinges)
 
 
+def old_orders(state: FoldState, pairs: np.ndarray) -> np.ndarray:
+    """The state's order (+1 / −1, int8) of each of ``pairs`` (``(P, 2)``, as the state
+    stores them), 0 where the state has none; of equal stored pairs the last counts, as
+    a dict built from them would keep."""
+    out = np.zeros(len(pairs), dtype=np.int8)
+    n_f = state.cp.n_faces
+    old_pairs = np.asarray(state.pairs, dtype=np.int64).reshape(-1, 2)
+    if len(old_pairs) == 0 or len(pairs) == 0:
+        return out
+    old_keys = old_pairs[:, 0] * n_f + old_pairs[:, 1]
+    order = np.argsort(old_keys, kind="stable")
+    sk = old_keys[order]
+    q = pairs[:, 0] * n_f + pairs[:, 1]
+    k = np.searchsorted(sk, q, side="right") - 1
+    hit = (k >= 0) & (sk[np.maximum(k, 0)] == q)
+    out[hit] = np.asarray(state.above, dtype=np.int8)[order[k[hit]]]
+    return out
+
+
 def _new_stacking(
     state: FoldState, pairs: np.ndarray, moving: np.ndarray, towards: int
 ) -> np.ndarray:
@@ -339,20 +358,8 @@ def _new_stacking(
     above = np.zeros(len(pairs), dtype=np.int8)
     if len(pairs) == 0:
         return above
-    n_f = state.cp.n_faces
     i, j = pairs[:, 0], pairs[:, 1]
-    old_pairs = np.asarray(state.pairs, dtype=np.int64).reshape(-1, 2)
-    old_keys = old_pairs[:, 0] * n_f + old_pairs[:, 1]
-    old_above = np.asarray(state.above, dtype=np.int8)
-    order = np.argsort(old_keys, kind="stable")
-    sk = old_keys[order]
-    q = i * n_f + j
-    prev = np.zeros(len(pairs), dtype=np.int8)
-    if len(sk):
-        # the last of equal keys, as a dict built from the old pairs would keep
-        k = np.searchsorted(sk, q, side="right") - 1
-        hit = (k >= 0) & (sk[np.maximum(k, 0)] == q)
-        prev[hit] = old_above[order[k[hit]]]
+    prev = old_orders(state, pairs)
     mi, mj = moving[i], moving[j]
     above[mi & mj] = -prev[mi & mj]
     above[~mi & ~mj] = prev[~mi & ~mj]

@@ -52,7 +52,7 @@ import numpy as np
 from ...cp.pattern import CreasePattern
 from ...sim.actions import ANGLE_BINS, OPS, ROTATE_BINS, FoldAction, Op, Scope, Side, uses_slots
 from ...sim.completion import PRECREASED_ONLY_OPS
-from ...sim.kernels import compiled
+from ...sim.kernels import kernel
 from ...sim.level0 import Level0Sim
 from ...sim.linefold import (
     LineFoldOutcome,
@@ -277,11 +277,12 @@ def factorize_rows(table: ActionTable, rows: np.ndarray, nvec: np.ndarray) -> np
     nvec = np.asarray(nvec, dtype=np.int64)
     offsets = np.concatenate([[0], np.cumsum(nvec)])
     users = np.asarray(_slot_users(table), dtype=np.bool_)  # (4, ops)
-    return compiled(_factorize_pass)(
+    return _factorize_pass(
         table.vectors, np.ascontiguousarray(rows, dtype=np.int64), users, offsets
     )
 
 
+@kernel
 def _factorize_pass(
     vectors: np.ndarray, rows: np.ndarray, users: np.ndarray, offsets: np.ndarray
 ) -> np.ndarray:
