@@ -14,8 +14,9 @@ arrangement segment knows the CP edges lying on it and, for each such edge, on w
 of the segment its two faces lie: a folded crease ("taco") has both faces on one side, a
 flat crease ("tortilla" join) one on each side. The faces covering the cells on both
 sides of a segment, without an edge on it, span it. Points closer than ``eps`` are
-merged and a point within ``eps`` of a segment's interior splits it; everything is
-vectorized in numpy (no Python loop over pairs of anything).
+merged and a point within ``eps`` of a segment's interior splits it. The arrangement is
+built by compiled kernels (:mod:`fold_env.sim.arrangement`); the constraints below are
+read off it in numpy (no Python loop over pairs of anything).
 
 **The families** (Jason Ku's Flat-Folder formulation, reproduced count for count on its
 published examples; each is stated by the configuration that produces it and the
@@ -66,15 +67,13 @@ import itertools
 import time
 from dataclasses import dataclass, field
 from functools import cache, cached_property, lru_cache
-from typing import Any
 
 import numpy as np
-from scipy.spatial import cKDTree
 
-from ..cp.embedding import rotation_system
 from ..cp.pattern import CreasePattern
-from ..cp.planarize import candidate_pairs as _candidate_pairs
+from .arrangement import Arrangement, _find, build_arrangement
 from .flat import FlatGeometry
+from .kernels import compiled, helper
 
 __all__ = [
     "FOLDED",
@@ -225,44 +224,7 @@ def constraint_tables() -> ConstraintTables:
     return ConstraintTables(base=base, conflict=conflict, dead=dead, implied=implied, pow3=pow3)
 
 
-# ----------------------------------------------------------------------------- arrangement
-@dataclass(frozen=True)
-class Arrangement:
-    """Cells and segments of the folded edge images.
-
-    Attributes:
-        points: ``(P, 2)`` arrangement vertices.
-        segments: ``(S, 2)`` point indices.
-        segments_cells: ``(S, 2)`` cell to the left / right of ``points[s0] -> points[s1]``
-            (``-1``: outside the folded shape).
-        cells_offsets, cells_faces: CSR, the sorted CP faces covering each cell.
-        cells_point: ``(C, 2)`` a point strictly inside each cell.
-        cells_area: ``(C,)``.
-        inc_segment, inc_edge: the (segment, CP edge) incidences, one row per CP edge lying
-            on a segment.
-        inc_side: ``(I, 2)`` int8, the side of the segment (+1 left, -1 right) on which the
-            CP edge's left and right faces lie.
-        eps: the merge tolerance used.
-    """
-
-    points: np.ndarray
-    segments: np.ndarray
-    segments_cells: np.ndarray
-    cells_offsets: np.ndarray
-    cells_faces: np.ndarray
-    cells_point: np.ndarray
-    cells_area: np.ndarray
-    inc_segment: np.ndarray
-    inc_edge: np.ndarray
-    inc_side: np.ndarray
-    eps: float
-
-    @property
-    def n_cells(self) -> int:
-        return len(self.cells_offsets) - 1
-
-    def cell_faces(self, c: int) -> np.ndarray:
-        return self.cells_faces[self.cells_offsets[c] : self.cells_offsets[c + 1]]
+# ----------------------------------------------------------------------------- helpers
 
 
 def csr_gather(
@@ -365,271 +327,6 @@ def _components(n: int, a: np.ndarray, b: np.ndarray) -> np.ndarray:
             lab = nxt
 
 
-def _cluster(points: np.ndarray, eps: float) -> tuple[np.ndarray, np.ndarray]:
-    """Merge points closer than eps (single linkage). Returns (labels, representatives);
-    a cluster is represented by its member of lowest index, and clusters are numbered in
-    the order of their representatives."""
-    n = len(points)
-    if n == 0:
-        return np.zeros(0, dtype=np.int64), points
-    pairs = cKDTree(points).query_pairs(eps, output_type="ndarray")
-    if len(pairs) == 0:
-        return np.arange(n), points
-    reps = _components(n, pairs[:, 0], pairs[:, 1])
-    uniq, _, labels = _unique(reps)
-    return labels.astype(np.int64), points[uniq]
-
-
-def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
-    return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
-
-
-def _cycle_labels(nxt: np.ndarray) -> np.ndarray:
-    """Label every element of a permutation by the smallest index on its cycle
-    (pointer doubling: O(n log n), no Python loop over elements)."""
-    lab = np.arange(len(nxt))
-    p = nxt.copy()
-    while True:
-        new = np.minimum(lab, lab[p])
-        if np.array_equal(new, lab) and np.array_equal(lab[p], lab):
-            return lab
-        lab = new
-        p = p[p]
-
-
-def build_arrangement(
-    vertices: np.ndarray,
-    edges: np.ndarray,
-    faces_vertices: tuple[tuple[int, ...], ...],
-    faces_orientation: np.ndarray,
-    edges_faces: np.ndarray,
-    *,
-    eps: float,
-) -> Arrangement:
-    """Arrangement of the folded edge images ``vertices[edges]`` and the faces covering
-    each cell. ``edges_faces`` is the CP's ``[left, right]`` face of every edge."""
-    vertices = np.asarray(vertices, dtype=np.float64)
-    # (1) merge coincident folded vertices; unique folded segments.
-    vlab, pts0 = _cluster(vertices, eps)
-    ends = vlab[edges]
-    lo_, hi_ = ends.min(axis=1), ends.max(axis=1)
-    n0 = len(pts0)
-    ukey, _, edge_useg = _unique(lo_ * n0 + hi_)
-    useg = _stack([ukey // n0, ukey % n0])
-    if (useg[:, 0] == useg[:, 1]).any():
-        raise ValueError("an edge folds onto a single point (eps too large?)")
-    a, b = pts0[useg[:, 0]], pts0[useg[:, 1]]
-    n_u = len(useg)
-    length = np.hypot(*(b - a).T)
-
-    # (2) split points: endpoints on other segments' interiors, proper crossings.
-    i, j = _candidate_pairs(a, b, eps)
-    split_seg: list[np.ndarray] = []
-    split_t: list[np.ndarray] = []
-    split_pt: list[np.ndarray] = []  # point ids (into pts0) or -1 - k for new point k
-    new_pts: list[np.ndarray] = []
-    if len(i):
-        # endpoint col of segment src on the interior of dst, for (src, dst, col) in
-        # ((i, j, 0), (i, j, 1), (j, i, 0), (j, i, 1)), all in one pass
-        src = np.concatenate([i, i, j, j])
-        dst = np.concatenate([j, j, i, i])
-        col = np.repeat(np.array([0, 1, 0, 1]), len(i))
-        pid_ = useg[src, col]
-        p = pts0[pid_]
-        d = b[dst] - a[dst]
-        ld = length[dst]
-        pa_ = p - a[dst]
-        t = np.einsum("ij,ij->i", pa_, d) / ld**2
-        dist = np.abs(_cross(d, pa_)) / ld
-        inner = (dist <= eps) & (t * ld > eps) & ((1 - t) * ld > eps)
-        split_seg.append(dst[inner])
-        split_t.append(t[inner])
-        split_pt.append(pid_[inner])
-        r, s = b[i] - a[i], b[j] - a[j]
-        denom = _cross(r, s)
-        qp = a[j] - a[i]
-        li, lj = length[i], length[j]
-        # Nearly parallel pairs (the shorter one deviates from the other's direction by
-        # less than eps over its length) have no proper crossing: their overlaps and
-        # touches are the endpoint cases above, and a computed "crossing" would be noise.
-        ok = np.abs(denom) > eps * np.maximum(li, lj)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            t = np.where(ok, _cross(qp, s) / denom, -1.0)
-            u = np.where(ok, _cross(qp, r) / denom, -1.0)
-        cross = ok & (t * li > eps) & ((1 - t) * li > eps) & (u * lj > eps) & ((1 - u) * lj > eps)
-        k = np.flatnonzero(cross)
-        x = a[i[k]] + t[k, None] * r[k]
-        new_ids = -1 - np.arange(len(k))
-        new_pts.append(x)
-        split_seg += [i[k], j[k]]
-        split_t += [t[k], u[k]]
-        split_pt += [new_ids, new_ids]
-    # merge new crossing points with each other and with existing points
-    x_all = np.concatenate(new_pts) if new_pts else np.zeros((0, 2))
-    if len(x_all):
-        allp = np.concatenate([pts0, x_all])
-        lab, pts = _cluster(allp, eps)  # lowest index wins: existing points first
-    else:
-        lab, pts = np.arange(n0), pts0
-    seg_ids = np.concatenate([np.arange(n_u), np.arange(n_u), *split_seg])
-    seg_t = np.concatenate([np.zeros(n_u), np.ones(n_u), *split_t])
-    raw = np.concatenate([useg[:, 0], useg[:, 1], *split_pt]).astype(np.int64)
-    raw = np.where(raw >= 0, raw, n0 + (-1 - raw))
-    pid = lab[raw]
-    order = np.lexsort((seg_t, seg_ids))
-    seg_ids, pid = seg_ids[order], pid[order]
-    same = seg_ids[1:] == seg_ids[:-1]
-    p, q, parent = pid[:-1][same], pid[1:][same], seg_ids[:-1][same]
-    keep = p != q
-    p, q, parent = p[keep], q[keep], parent[keep]
-    n_p = len(pts)
-    skey, _, sub_seg = _unique(np.minimum(p, q) * n_p + np.maximum(p, q))
-    segments = _stack([skey // n_p, skey % n_p])
-    n_s = len(segments)
-
-    # (3) which CP edges lie on each segment (through the unique folded segments).
-    ue_seg, ue_edge = join_on(parent, edge_useg)  # sub-segment rows x CP edges
-    inc_key = _unique(sub_seg[ue_seg] * len(edges) + ue_edge)[0]
-    inc_segment, inc_edge = inc_key // len(edges), inc_key % len(edges)
-    # side of the segment on which each face of the edge lies
-    sd = pts[segments[inc_segment, 1]] - pts[segments[inc_segment, 0]]
-    ed = vertices[edges[inc_edge, 1]] - vertices[edges[inc_edge, 0]]
-    along = np.where(np.einsum("ij,ij->i", sd, ed) >= 0, 1, -1)
-    ef = edges_faces[inc_edge]
-    o = np.where(ef >= 0, faces_orientation[np.maximum(ef, 0)], 0)
-    inc_side = _stack([o[:, 0] * along, -o[:, 1] * along]).astype(np.int8)
-
-    # (4) faces of the planar graph (cells): trace half-edge cycles.
-    rot = rotation_system(pts, segments)
-    tails = np.empty(2 * n_s, dtype=np.int64)
-    heads = np.empty(2 * n_s, dtype=np.int64)
-    tails[0::2], heads[0::2] = segments[:, 0], segments[:, 1]
-    tails[1::2], heads[1::2] = segments[:, 1], segments[:, 0]
-    h = np.arange(2 * n_s)
-    deg = rot.offsets[heads + 1] - rot.offsets[heads]
-    nxt = rot.order[rot.offsets[heads] + (rot.position[h ^ 1] - 1) % deg]
-    lab = _cycle_labels(nxt)
-    cyc_ids, _, he_cycle = _unique(lab)
-    pa, pb = pts[tails], pts[heads]
-    area = 0.5 * np.bincount(he_cycle, weights=_cross(pa, pb), minlength=len(cyc_ids))
-    bounded = area > 0
-    cell_of_cycle = np.full(len(cyc_ids), -1, dtype=np.int64)
-    cell_of_cycle[bounded] = np.arange(int(bounded.sum()))
-    he_cell = cell_of_cycle[he_cycle]
-    segments_cells = _stack([he_cell[0::2], he_cell[1::2]])
-    n_c = int(bounded.sum())
-    cells_area = area[bounded]
-
-    # (5) a point strictly inside every cell: from the middle of the cell's longest side,
-    # cast a ray inwards (to the left) and stop halfway to the first boundary it meets.
-    in_cell = he_cell >= 0
-    hc = np.flatnonzero(in_cell)
-    hl = np.hypot(*(pb[hc] - pa[hc]).T)
-    order = np.lexsort((-hl, he_cell[hc]))
-    first = np.ones(len(order), dtype=bool)
-    first[1:] = he_cell[hc[order]][1:] != he_cell[hc[order]][:-1]
-    h0 = np.empty(n_c, dtype=np.int64)
-    h0[he_cell[hc[order[first]]]] = hc[order[first]]
-    d0 = pb[h0] - pa[h0]
-    m0 = 0.5 * (pa[h0] + pb[h0])
-    nrm = _stack([-d0[:, 1], d0[:, 0]]) / np.hypot(*d0.T)[:, None]
-    c_of = he_cell[hc]
-    m, n = m0[c_of], nrm[c_of]
-    sa, sb = pa[hc], pb[hc]
-    sdir = sb - sa
-    den = _cross(n, sdir)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        tt = _cross(sa - m, sdir) / den
-        uu = _cross(sa - m, n) / den
-    hit = (
-        (np.abs(den) > 1e-300)
-        & (uu >= -1e-12)
-        & (uu <= 1 + 1e-12)
-        & (tt > 1e-12 * np.hypot(*d0.T)[c_of])
-    )
-    hit &= hc != h0[c_of]
-    dist = np.full(n_c, np.inf)
-    np.minimum.at(dist, c_of[hit], tt[hit])
-    dist = np.where(np.isfinite(dist), dist, 0.0)
-    cells_point = m0 + nrm * (0.5 * dist)[:, None]
-
-    # (6) which faces cover each cell: point in (convex) folded face polygon.
-    cells_offsets, cells_faces = _cells_faces(cells_point, vertices, faces_vertices)
-    return Arrangement(
-        points=pts,
-        segments=segments,
-        segments_cells=segments_cells,
-        cells_offsets=cells_offsets,
-        cells_faces=cells_faces,
-        cells_point=cells_point,
-        cells_area=cells_area,
-        inc_segment=inc_segment,
-        inc_edge=inc_edge,
-        inc_side=inc_side,
-        eps=eps,
-    )
-
-
-@lru_cache(maxsize=64)
-def _padded_faces(faces_vertices: tuple[tuple[int, ...], ...]) -> tuple[np.ndarray, np.ndarray]:
-    """``(F, K)`` vertex cycles padded by repeating the last vertex (the padded sides have
-    zero length and never cross), and the same rolled by one (each side's far end).
-    Depends on the CP only, so it is computed once per pattern."""
-    k = max(len(f) for f in faces_vertices)
-    fv = np.array([list(f) + [f[-1]] * (k - len(f)) for f in faces_vertices], dtype=np.int64)
-    nxt = np.roll(fv, -1, axis=1)
-    for arr in (fv, nxt):
-        arr.setflags(write=False)
-    return fv, nxt
-
-
-def _cells_faces(
-    points: np.ndarray,
-    vertices: np.ndarray,
-    faces_vertices: tuple[tuple[int, ...], ...],
-) -> tuple[np.ndarray, np.ndarray]:
-    """CSR of the faces (folded polygons, convex or not) containing each point.
-
-    Crossing-number test of a ray towards +x, with half-open edges (an edge counts when
-    exactly one endpoint lies above the point), so rays through vertices count right;
-    the points are strictly inside cells, never on a face's outline.
-    """
-    n_f = len(faces_vertices)
-    fv, fv_next = _padded_faces(faces_vertices)
-    k = fv.shape[1]
-    poly = vertices[fv]  # (F, K, 2)
-    nxt = vertices[fv_next]  # == np.roll(poly, -1, axis=1)
-    lo = poly.min(axis=1)
-    hi = poly.max(axis=1)
-    rows: list[np.ndarray] = []
-    cols: list[np.ndarray] = []
-    chunk = max(1, int(4_000_000 // max(1, n_f * k)))
-    for s in range(0, len(points), chunk):
-        p = points[s : s + chunk]
-        inbox = (
-            (p[:, None, 0] > lo[None, :, 0])
-            & (p[:, None, 0] < hi[None, :, 0])
-            & (p[:, None, 1] > lo[None, :, 1])
-            & (p[:, None, 1] < hi[None, :, 1])
-        )
-        ci, fi = np.nonzero(inbox)
-        a, b = poly[fi], nxt[fi]  # (n, K, 2)
-        px, py = p[ci, 0][:, None], p[ci, 1][:, None]
-        straddle = (a[..., 1] > py) != (b[..., 1] > py)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            x = a[..., 0] + (py - a[..., 1]) * (b[..., 0] - a[..., 0]) / (b[..., 1] - a[..., 1])
-        inside = (straddle & (px < x)).sum(axis=1) % 2 == 1
-        rows.append(ci[inside] + s)
-        cols.append(fi[inside])
-    r = np.concatenate(rows) if rows else np.zeros(0, dtype=np.int64)
-    c = np.concatenate(cols) if cols else np.zeros(0, dtype=np.int64)
-    order = np.lexsort((c, r))
-    r, c = r[order], c[order]
-    offsets = np.zeros(len(points) + 1, dtype=np.int64)
-    np.cumsum(np.bincount(r, minlength=len(points)), out=offsets[1:])
-    return offsets, c.astype(np.int64)
-
-
 # ----------------------------------------------------------------------------- problem
 #: Assignments whose creases are folded by 180 degrees.
 FOLDED = ("M", "V", "U")
@@ -727,106 +424,6 @@ class LayerProblem:
         )
 
 
-#: Key spaces up to this size use dense marks / tables instead of sorting and searching.
-_DENSE_MARK = 1 << 24
-_DENSE_TABLE = 1 << 22
-
-
-def _unique_keys(keys: np.ndarray, space: int) -> np.ndarray:
-    """Sorted unique non-negative integer keys below ``space``."""
-    if space <= _DENSE_MARK:
-        mark = np.zeros(space, dtype=bool)
-        mark[keys] = True
-        return np.flatnonzero(mark)
-    return np.unique(keys)
-
-
-def _lookup(table_keys: np.ndarray, space: int) -> Any:
-    """A function mapping keys to their index in the sorted ``table_keys`` (-1: absent)."""
-    if space <= _DENSE_TABLE:
-        dense = np.full(space, -1, dtype=np.int64)
-        dense[table_keys] = np.arange(len(table_keys))
-        return lambda q: dense[q]
-    n = len(table_keys)
-
-    def find(q: np.ndarray) -> np.ndarray:
-        if n == 0:
-            return np.full(len(q), -1, dtype=np.int64)
-        k = np.minimum(np.searchsorted(table_keys, q), n - 1)
-        return np.where(table_keys[k] == q, k, -1)
-
-    return find
-
-
-@lru_cache(maxsize=256)
-def _combination_index(n: int, r: int) -> np.ndarray:
-    return np.asarray(list(itertools.combinations(range(n), r)), dtype=np.int64).reshape(-1, r)
-
-
-def _combos(cells_offsets: np.ndarray, cells_faces: np.ndarray, r: int, n_f: int) -> np.ndarray:
-    """Unique sorted r-subsets of faces sharing a cell, encoded in base n_f."""
-    sizes = np.diff(cells_offsets)
-    out = []
-    for n in _unique(sizes[sizes >= r])[0].tolist():
-        cells = np.flatnonzero(sizes == n)
-        rows = cells_faces[cells_offsets[cells][:, None] + np.arange(n)]  # (m, n) sorted
-        idx = _combination_index(n, r)
-        sub = rows[:, idx]  # (m, C(n, r), r)
-        key = np.zeros(sub.shape[:2], dtype=np.int64)
-        for t in range(r):
-            key = key * n_f + sub[..., t]
-        out.append(key.ravel())
-    if not out:
-        return np.zeros(0, dtype=np.int64)
-    return _unique_keys(np.concatenate(out), n_f**r)
-
-
-def _redundant_triples(
-    taco_taco: np.ndarray, taco_tortilla: np.ndarray, tri: np.ndarray, n_f: int
-) -> np.ndarray:
-    """Mask of transitivity triples (sorted faces) the taco constraints already keep
-    acyclic (Flat-Folder's reduction):
-
-    * the three faces all belong to one taco-taco or taco-tortilla constraint (whose valid
-      patterns are total orders of its faces); or
-    * for some member X the other two are connected in X's graph, whose edges are the
-      taco-tortillas (A, B, X): each edge says A and B lie on the same side of X, so X
-      cannot lie between the other two.
-    """
-    out = np.zeros(len(tri), dtype=bool)
-    if len(tri) == 0:
-        return out
-    tri_key = (tri[:, 0] * n_f + tri[:, 1]) * n_f + tri[:, 2]
-    subs = [np.sort(taco_tortilla[:, :3], axis=1)]
-    s4 = np.sort(taco_taco, axis=1)
-    subs += [s4[:, list(c)] for c in ((0, 1, 2), (0, 1, 3), (0, 2, 3), (1, 2, 3))]
-    sub = np.concatenate(subs)
-    sub_key = (sub[:, 0] * n_f + sub[:, 1]) * n_f + sub[:, 2]
-    if n_f**3 <= _DENSE_MARK:
-        mark = np.zeros(n_f**3, dtype=bool)
-        mark[sub_key] = True
-        out |= mark[tri_key]
-    else:
-        out |= np.isin(tri_key, sub_key)
-    if len(taco_tortilla) == 0:
-        return out
-    a = taco_tortilla[:, 2] * n_f + taco_tortilla[:, 0]
-    b = taco_tortilla[:, 2] * n_f + taco_tortilla[:, 1]
-    nodes, _, inv = _unique(np.concatenate([a, b]))
-    m = len(a)
-    lab = _components(len(nodes), inv[:m], inv[m:])
-    find = _lookup(nodes, n_f * n_f)
-
-    def comp(x: np.ndarray, y: np.ndarray) -> np.ndarray:
-        k = find(x * n_f + y)
-        return np.where(k >= 0, lab[k], -1)
-
-    for x, y, z in ((0, 1, 2), (1, 0, 2), (2, 0, 1)):
-        cy = comp(tri[:, x], tri[:, y])
-        out |= (cy >= 0) & (cy == comp(tri[:, x], tri[:, z]))
-    return out
-
-
 def build_layer_problem(
     cp: CreasePattern,
     geometry: FlatGeometry,
@@ -857,162 +454,41 @@ def build_layer_problem(
         geometry.vertices_coords, cp.edges_vertices, cp.faces_vertices, orient, ef, eps=eps
     )
     t1 = time.perf_counter()
-
-    # -- variables: pairs of faces sharing a cell
-    pair_keys = _combos(arr.cells_offsets, arr.cells_faces, 2, n_f)
-    pairs = _stack([pair_keys // n_f, pair_keys % n_f])
-    n_p = len(pairs)
-
-    find_pair = _lookup(pair_keys, n_f * n_f)
-
-    def lit(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        k = find_pair(np.minimum(x, y) * n_f + np.maximum(x, y))
-        if (k < 0).any():
-            i0 = int(np.flatnonzero(k < 0)[0])
-            raise ValueError(
-                f"faces {int(x[i0])} and {int(y[i0])} take part in a constraint but do not "
-                "overlap (inconsistent folded geometry?)"
-            )
-        return k, np.where(x < y, 1, -1).astype(np.int8)
-
-    fams_faces: list[np.ndarray] = []
-    fams_kind: list[int] = []
-    fams_edges: list[np.ndarray] = []
-
-    def add(kind: int, faces: np.ndarray, edges: np.ndarray) -> None:
-        if len(faces):
-            fams_faces.append(faces)
-            fams_kind.append(kind)
-            fams_edges.append(edges)
-
-    # -- per (segment, edge) incidence: the edge's faces and their sides. Outline (B) and
-    # cut (C) edges join nothing, so they produce no constraint.
-    inc_s, inc_e, side = arr.inc_segment, arr.inc_edge, arr.inc_side
-    a_inc = assign[inc_e]
-    interior = (ef[inc_e] >= 0).all(axis=1) & (a_inc != "B") & (a_inc != "C")
-    inc_s, inc_e, side = inc_s[interior], inc_e[interior], side[interior]
-    fa, fb = ef[inc_e, 0], ef[inc_e, 1]
-    taco = side[:, 0] == side[:, 1]
-
-    # -- edge x edge on a common segment
-    i, j = join_on(inc_s, inc_s)
-    keep = inc_e[i] < inc_e[j]
-    i, j = i[keep], j[keep]
-    _, first, _ = _unique(inc_e[i] * cp.n_edges + inc_e[j])
-    i, j = i[first], j[first]
-    t1_, t2_ = taco[i], taco[j]
-    # taco-taco: both folded, same side
-    m = t1_ & t2_ & (side[i, 0] == side[j, 0])
-    add(
-        TACO_TACO,
-        _stack([fa[i[m]], fb[i[m]], fa[j[m]], fb[j[m]]]),
-        _stack([inc_e[i[m]], inc_e[j[m]]]),
+    codes = np.asarray(assign, dtype="U1").view(np.uint32).astype(np.int64)
+    (
+        pairs,
+        kinds,
+        faces,
+        lit_var,
+        lit_sign,
+        source_edges,
+        unit_var,
+        unit_value,
+        unit_edge,
+        n_trans_all,
+        status,
+        bad_x,
+        bad_y,
+    ) = compiled(_layer_constraints)(
+        arr.inc_segment,
+        arr.inc_edge,
+        arr.inc_side,
+        np.ascontiguousarray(ef, dtype=np.int64),
+        codes,
+        orient,
+        arr.segments_cells,
+        arr.cells_offsets,
+        arr.cells_faces,
+        n_f,
+        bool(reduce_transitivity),
+        _LIT_POS,
+        _LIT_N,
     )
-    # taco-tortilla: one folded, the other flat; the flat one's face on the taco's side
-    for tk, fl in ((i, j), (j, i)):
-        m = taco[tk] & ~taco[fl]
-        a_, b_ = tk[m], fl[m]
-        c = np.where(side[b_, 0] == side[a_, 0], fa[b_], fb[b_])
-        add(TACO_TORTILLA, _stack([fa[a_], fb[a_], c]), _stack([inc_e[a_], inc_e[b_]]))
-    # tortilla-tortilla: both flat; pair the faces on each side
-    m = ~t1_ & ~t2_
-    a_, b_ = i[m], j[m]
-    same = side[b_, 0] == side[a_, 0]
-    c = np.where(same, fa[b_], fb[b_])
-    d = np.where(same, fb[b_], fa[b_])
-    add(TORTILLA_TORTILLA, _stack([fa[a_], fb[a_], c, d]), _stack([inc_e[a_], inc_e[b_]]))
-
-    # -- edge x face: faces covering both cells of a segment the edge lies on
-    sc = arr.segments_cells
-    both = np.flatnonzero((sc >= 0).all(axis=1))
-    lf, owner = csr_gather(arr.cells_offsets, arr.cells_faces, sc[both, 0])
-    seg_of = both[owner]
-    cf_keys = np.repeat(np.arange(arr.n_cells), np.diff(arr.cells_offsets)) * n_f + arr.cells_faces
-    rk = sc[seg_of, 1] * n_f + lf
-    pos = np.minimum(np.searchsorted(cf_keys, rk), max(len(cf_keys) - 1, 0))
-    spans = cf_keys[pos] == rk if len(cf_keys) else np.zeros(0, bool)
-    span_seg, span_face = seg_of[spans], lf[spans]
-    ii, jj = join_on(inc_s, span_seg)
-    f3 = span_face[jj]
-    ok = (f3 != fa[ii]) & (f3 != fb[ii])
-    ii, f3 = ii[ok], f3[ok]
-    _, first, _ = _unique(inc_e[ii] * n_f + f3)
-    ii, f3 = ii[first], f3[first]
-    m = taco[ii]
-    add(
-        TACO_TORTILLA,
-        _stack([fa[ii[m]], fb[ii[m]], f3[m]]),
-        _stack([inc_e[ii[m]], np.full(int(m.sum()), -1)]),
-    )
-    nm = ~m
-    add(
-        TORTILLA_TORTILLA,
-        _stack([fa[ii[nm]], fb[ii[nm]], f3[nm], f3[nm]]),
-        _stack([inc_e[ii[nm]], np.full(int(nm.sum()), -1)]),
-    )
-
-    # -- transitivity: triples sharing a cell, less those the taco-tortillas imply
-    tri = _combos(arr.cells_offsets, arr.cells_faces, 3, n_f)
-    tri_faces = _stack([tri // (n_f * n_f), (tri // n_f) % n_f, tri % n_f])
-    n_trans_all = len(tri_faces)
-    if reduce_transitivity:
-
-        def family(kind: int, width: int) -> np.ndarray:
-            got = [f for k, f in zip(fams_kind, fams_faces, strict=True) if k == kind]
-            return np.concatenate(got) if got else np.zeros((0, width), dtype=np.int64)
-
-        red = _redundant_triples(family(TACO_TACO, 4), family(TACO_TORTILLA, 3), tri_faces, n_f)
-        tri_faces = tri_faces[~red]
-    add(TRANSITIVITY, tri_faces, np.full((len(tri_faces), 2), -1))
-
-    # -- assemble the merged literal arrays
-    kinds_l, faces_l, var_l, sign_l, edges_l = [], [], [], [], []
-    # every literal of every family in one lookup (in family, then literal order, so a
-    # missing pair is reported for the same literal as one lookup per column would)
-    lit_x = [
-        fc[:, x] for kind, fc in zip(fams_kind, fams_faces, strict=True) for x, _ in LITERALS[kind]
-    ]
-    lit_y = [
-        fc[:, y] for kind, fc in zip(fams_kind, fams_faces, strict=True) for _, y in LITERALS[kind]
-    ]
-    if lit_x:
-        all_v, all_s = lit(np.concatenate(lit_x), np.concatenate(lit_y))
-    at = 0
-    for kind, fc, ed in zip(fams_kind, fams_faces, fams_edges, strict=True):
-        n = len(fc)
-        lv = np.full((n, MAX_LITERALS), n_p, dtype=np.int64)
-        ls = np.ones((n, MAX_LITERALS), dtype=np.int8)
-        for t in range(len(LITERALS[kind])):
-            lv[:, t], ls[:, t] = all_v[at : at + n], all_s[at : at + n]
-            at += n
-        f4 = np.full((n, 4), -1, dtype=np.int64)
-        f4[:, : fc.shape[1]] = fc
-        kinds_l.append(np.full(n, kind, dtype=np.int8))
-        faces_l.append(f4)
-        var_l.append(lv)
-        sign_l.append(ls)
-        edges_l.append(ed.astype(np.int64))
-    if kinds_l:
-        kinds = np.concatenate(kinds_l)
-        order = np.argsort(kinds, kind="stable")
-        kinds = kinds[order]
-        faces = np.concatenate(faces_l)[order]
-        lit_var = np.concatenate(var_l)[order]
-        lit_sign = np.concatenate(sign_l)[order]
-        source_edges = np.concatenate(edges_l)[order]
-    else:
-        kinds = np.zeros(0, dtype=np.int8)
-        faces = np.zeros((0, 4), dtype=np.int64)
-        lit_var = np.zeros((0, MAX_LITERALS), dtype=np.int64)
-        lit_sign = np.zeros((0, MAX_LITERALS), dtype=np.int8)
-        source_edges = np.zeros((0, 2), dtype=np.int64)
-
-    # -- unit constraints of M/V creases: B above A iff (V and A up) or (M and A flipped)
-    mv = np.flatnonzero(((assign == "M") | (assign == "V")) & (ef >= 0).all(axis=1))
-    a_f, b_f = ef[mv, 0], ef[mv, 1]
-    val = orient[a_f] * np.where(assign[mv] == "V", 1, -1)
-    uv, us = lit(b_f, a_f) if len(mv) else (np.zeros(0, np.int64), np.zeros(0, np.int8))
-    unit_value = (val * us).astype(np.int8)
+    if status:
+        raise ValueError(
+            f"faces {int(bad_x)} and {int(bad_y)} take part in a constraint but do not "
+            "overlap (inconsistent folded geometry?)"
+        )
     t2 = time.perf_counter()
     return LayerProblem(
         n_faces=n_f,
@@ -1023,11 +499,376 @@ def build_layer_problem(
         lit_var=lit_var,
         lit_sign=lit_sign,
         source_edges=source_edges,
-        unit_var=uv.astype(np.int64),
+        unit_var=unit_var,
         unit_value=unit_value,
-        unit_edge=mv.astype(np.int64),
+        unit_edge=unit_edge,
         arrangement=arr,
         eps=float(eps),
         n_transitivity_all=int(n_trans_all),
         timings_ms={"arrangement": 1e3 * (t1 - t0), "constraints": 1e3 * (t2 - t1)},
+    )
+
+
+# ----------------------------------------------------------------------------- kernel
+# The families read off the arrangement in one compiled pass (numba, see
+# :mod:`fold_env.sim.kernels`). It makes the constraints of the vectorized numpy code it
+# replaced, in the same order (``tests/sim/reference_layer_problem.py`` keeps that code;
+# ``tests/sim/test_arrangement.py`` compares them): per family, in the order of the
+# numpy passes, rows sorted by their (edge, edge) or (edge, face) key, the first
+# incidence of each key standing for it.
+
+#: Literal positions per family, padded: ``(4, MAX_LITERALS, 2)``, and their counts.
+_LIT_POS = np.zeros((4, MAX_LITERALS, 2), dtype=np.int64)
+for _k, _lits in enumerate(LITERALS):
+    _LIT_POS[_k, : len(_lits)] = _lits
+_LIT_N = np.array([len(x) for x in LITERALS], dtype=np.int64)
+
+
+@helper
+def _combo_keys(offsets: np.ndarray, faces: np.ndarray, r: int, n_f: int) -> np.ndarray:
+    """Sorted unique r-subsets (r = 2, 3) of the faces sharing a cell, in base n_f."""
+    total = 0
+    for c in range(len(offsets) - 1):
+        n = offsets[c + 1] - offsets[c]
+        total += n * (n - 1) // 2 if r == 2 else n * (n - 1) * (n - 2) // 6
+    keys = np.empty(total, dtype=np.int64)
+    w = 0
+    for c in range(len(offsets) - 1):
+        lo, hi = offsets[c], offsets[c + 1]
+        for x in range(lo, hi):
+            for y in range(x + 1, hi):
+                if r == 2:
+                    keys[w] = faces[x] * n_f + faces[y]
+                    w += 1
+                else:
+                    for z in range(y + 1, hi):
+                        keys[w] = (faces[x] * n_f + faces[y]) * n_f + faces[z]
+                        w += 1
+    return np.unique(keys)
+
+
+@helper
+def _first_per_key(keys: np.ndarray) -> np.ndarray:
+    """Positions of the first occurrence of each distinct key, in increasing key order."""
+    order = np.argsort(keys, kind="mergesort")
+    out = np.empty(len(keys), dtype=np.int64)
+    n = 0
+    for s in range(len(keys)):
+        if s == 0 or keys[order[s]] != keys[order[s - 1]]:
+            out[n] = order[s]
+            n += 1
+    return out[:n]
+
+
+@helper
+def _sorted3(a: int, b: int, c: int, n_f: int) -> int:
+    """The key of the triple of faces (a, b, c), sorted, in base n_f."""
+    if a > b:
+        a, b = b, a
+    if b > c:
+        b, c = c, b
+    if a > b:
+        a, b = b, a
+    return (a * n_f + b) * n_f + c
+
+
+def _layer_constraints(
+    inc_s: np.ndarray,
+    inc_e: np.ndarray,
+    side: np.ndarray,
+    ef: np.ndarray,
+    assign: np.ndarray,
+    orient: np.ndarray,
+    segments_cells: np.ndarray,
+    cells_offsets: np.ndarray,
+    cells_faces: np.ndarray,
+    n_f: int,
+    reduce_transitivity: bool,
+    lit_pos: np.ndarray,
+    lit_n: np.ndarray,
+):
+    """The variables, the four families, their literals and the M/V unit constraints.
+    ``assign``: the edges' assignment letters as code points. Returns the arrays of
+    :class:`LayerProblem`, the full transitivity count, and (status, x, y): status 1 when
+    faces x, y take part in a constraint but do not overlap (2: in a unit constraint)."""
+    n_e = ef.shape[0]
+    pair_keys = _combo_keys(cells_offsets, cells_faces, 2, n_f)
+    n_p = len(pair_keys)
+    pairs = np.empty((n_p, 2), dtype=np.int64)
+    for k in range(n_p):
+        pairs[k, 0], pairs[k, 1] = pair_keys[k] // n_f, pair_keys[k] % n_f
+
+    # interior incidences (outline B and cut C edges join nothing); sorted by segment
+    keep = np.empty(len(inc_s), dtype=np.int64)
+    n_i = 0
+    for r in range(len(inc_s)):
+        e = inc_e[r]
+        if ef[e, 0] >= 0 and ef[e, 1] >= 0 and assign[e] != 66 and assign[e] != 67:
+            keep[n_i] = r
+            n_i += 1
+    s_ = np.empty(n_i, dtype=np.int64)
+    e_ = np.empty(n_i, dtype=np.int64)
+    s0 = np.empty(n_i, dtype=np.int64)
+    fa = np.empty(n_i, dtype=np.int64)
+    fb = np.empty(n_i, dtype=np.int64)
+    taco = np.empty(n_i, dtype=np.bool_)
+    for x in range(n_i):
+        r = keep[x]
+        s_[x], e_[x], s0[x] = inc_s[r], inc_e[r], side[r, 0]
+        fa[x], fb[x] = ef[e_[x], 0], ef[e_[x], 1]
+        taco[x] = side[r, 0] == side[r, 1]
+
+    # edge x edge on a common segment: the first incidence pair of each edge pair
+    n_pp = 0
+    g = 0
+    while g < n_i:
+        h = g
+        while h < n_i and s_[h] == s_[g]:
+            h += 1
+        n_pp += (h - g) * (h - g)
+        g = h
+    pi = np.empty(n_pp, dtype=np.int64)
+    pj = np.empty(n_pp, dtype=np.int64)
+    pk = np.empty(n_pp, dtype=np.int64)
+    n_pp = 0
+    g = 0
+    while g < n_i:
+        h = g
+        while h < n_i and s_[h] == s_[g]:
+            h += 1
+        for i in range(g, h):
+            for j in range(g, h):
+                if e_[i] < e_[j]:
+                    pi[n_pp], pj[n_pp], pk[n_pp] = i, j, e_[i] * n_e + e_[j]
+                    n_pp += 1
+        g = h
+    first = _first_per_key(pk[:n_pp])
+    ii = pi[first]
+    jj = pj[first]
+    n_ee = len(ii)
+
+    # edge x face: faces covering both cells of a segment the edge lies on
+    n_s = segments_cells.shape[0]
+    sp_off = np.zeros(n_s + 1, dtype=np.int64)
+    cap = 0
+    for s in range(n_s):
+        cl = segments_cells[s, 0]
+        if cl >= 0 and segments_cells[s, 1] >= 0:
+            cap += cells_offsets[cl + 1] - cells_offsets[cl]
+    sp_face = np.empty(cap, dtype=np.int64)
+    w = 0
+    for s in range(n_s):
+        cl, cr = segments_cells[s, 0], segments_cells[s, 1]
+        if cl >= 0 and cr >= 0:
+            y = cells_offsets[cr]
+            for x in range(cells_offsets[cl], cells_offsets[cl + 1]):
+                f = cells_faces[x]
+                while y < cells_offsets[cr + 1] and cells_faces[y] < f:
+                    y += 1
+                if y < cells_offsets[cr + 1] and cells_faces[y] == f:
+                    sp_face[w] = f
+                    w += 1
+        sp_off[s + 1] = w
+    n_ef = 0
+    for x in range(n_i):
+        n_ef += sp_off[s_[x] + 1] - sp_off[s_[x]]
+    qi = np.empty(n_ef, dtype=np.int64)
+    qf = np.empty(n_ef, dtype=np.int64)
+    qk = np.empty(n_ef, dtype=np.int64)
+    n_ef = 0
+    for x in range(n_i):
+        for y in range(sp_off[s_[x]], sp_off[s_[x] + 1]):
+            f3 = sp_face[y]
+            if f3 != fa[x] and f3 != fb[x]:
+                qi[n_ef], qf[n_ef], qk[n_ef] = x, f3, e_[x] * n_f + f3
+                n_ef += 1
+    first = _first_per_key(qk[:n_ef])
+    q_inc = qi[first]
+    q_face = qf[first]
+
+    # the family rows, in the numpy passes' order: taco-taco (edge x edge), taco-tortilla
+    # (edge x edge, taco first; then flat first; then edge x face), tortilla-tortilla
+    # (edge x edge; edge x face), transitivity
+    cap = 3 * n_ee + len(q_inc)
+    rows = np.full((cap, 4), -1, dtype=np.int64)
+    rows_e = np.full((cap, 2), -1, dtype=np.int64)
+    kind = np.empty(cap, dtype=np.int8)
+    block = np.empty(cap, dtype=np.int64)  # the numpy pass that made the row (add order)
+    n_c = 0
+    for k in range(n_ee):
+        i, j = ii[k], jj[k]
+        if taco[i] and taco[j] and s0[i] == s0[j]:
+            rows[n_c, 0], rows[n_c, 1], rows[n_c, 2], rows[n_c, 3] = fa[i], fb[i], fa[j], fb[j]
+            rows_e[n_c, 0], rows_e[n_c, 1] = e_[i], e_[j]
+            kind[n_c], block[n_c] = 0, 0
+            n_c += 1
+    n_tt = n_c
+    for p in range(2):
+        for k in range(n_ee):
+            tk, fl = (ii[k], jj[k]) if p == 0 else (jj[k], ii[k])
+            if taco[tk] and not taco[fl]:
+                c = fa[fl] if s0[fl] == s0[tk] else fb[fl]
+                rows[n_c, 0], rows[n_c, 1], rows[n_c, 2] = fa[tk], fb[tk], c
+                rows_e[n_c, 0], rows_e[n_c, 1] = e_[tk], e_[fl]
+                kind[n_c], block[n_c] = 1, 1 + p
+                n_c += 1
+    for k in range(len(q_inc)):
+        x = q_inc[k]
+        if taco[x]:
+            rows[n_c, 0], rows[n_c, 1], rows[n_c, 2] = fa[x], fb[x], q_face[k]
+            rows_e[n_c, 0] = e_[x]
+            kind[n_c], block[n_c] = 1, 4
+            n_c += 1
+    n_ttort = n_c - n_tt
+    for k in range(n_ee):
+        i, j = ii[k], jj[k]
+        if not taco[i] and not taco[j]:
+            same = s0[j] == s0[i]
+            rows[n_c, 0], rows[n_c, 1] = fa[i], fb[i]
+            rows[n_c, 2] = fa[j] if same else fb[j]
+            rows[n_c, 3] = fb[j] if same else fa[j]
+            rows_e[n_c, 0], rows_e[n_c, 1] = e_[i], e_[j]
+            kind[n_c], block[n_c] = 2, 3
+            n_c += 1
+    for k in range(len(q_inc)):
+        x = q_inc[k]
+        if not taco[x]:
+            rows[n_c, 0], rows[n_c, 1] = fa[x], fb[x]
+            rows[n_c, 2], rows[n_c, 3] = q_face[k], q_face[k]
+            rows_e[n_c, 0] = e_[x]
+            kind[n_c], block[n_c] = 2, 5
+            n_c += 1
+
+    # transitivity: triples sharing a cell, less those the taco constraints keep acyclic
+    # (all three in one taco-taco or taco-tortilla; or, for some member X, the other two
+    # linked in X's graph of taco-tortillas (A, B, X): "A and B on the same side of X")
+    tri = _combo_keys(cells_offsets, cells_faces, 3, n_f)
+    n_trans_all = len(tri)
+    red = np.zeros(len(tri), dtype=np.bool_)
+    if reduce_transitivity and len(tri):
+        sub = np.empty(4 * n_tt + n_ttort, dtype=np.int64)
+        w = 0
+        for c in range(n_tt):
+            a, b, cc, d = rows[c, 0], rows[c, 1], rows[c, 2], rows[c, 3]
+            sub[w] = _sorted3(a, b, cc, n_f)
+            sub[w + 1] = _sorted3(a, b, d, n_f)
+            sub[w + 2] = _sorted3(a, cc, d, n_f)
+            sub[w + 3] = _sorted3(b, cc, d, n_f)
+            w += 4
+        for c in range(n_tt, n_tt + n_ttort):
+            sub[w] = _sorted3(rows[c, 0], rows[c, 1], rows[c, 2], n_f)
+            w += 1
+        sub = np.unique(sub)
+        nodes = np.empty(2 * n_ttort, dtype=np.int64)
+        for c in range(n_ttort):
+            r = n_tt + c
+            nodes[2 * c] = rows[r, 2] * n_f + rows[r, 0]
+            nodes[2 * c + 1] = rows[r, 2] * n_f + rows[r, 1]
+        uniq = np.unique(nodes)
+        root = np.arange(len(uniq))
+        for c in range(n_ttort):
+            u = _find(root, np.searchsorted(uniq, nodes[2 * c]))
+            v = _find(root, np.searchsorted(uniq, nodes[2 * c + 1]))
+            if u != v:
+                root[max(u, v)] = min(u, v)
+        for t in range(len(tri)):
+            f0 = tri[t] // (n_f * n_f)
+            f1 = (tri[t] // n_f) % n_f
+            f2 = tri[t] % n_f
+            k = np.searchsorted(sub, tri[t])  # tri[t] is the key of a sorted triple
+            if k < len(sub) and sub[k] == tri[t]:
+                red[t] = True
+                continue
+            for perm in range(3):
+                x, y, z = (f0, f1, f2) if perm == 0 else (f1, f0, f2) if perm == 1 else (f2, f0, f1)
+                ky, kz = x * n_f + y, x * n_f + z
+                py = np.searchsorted(uniq, ky)
+                pz = np.searchsorted(uniq, kz)
+                if py < len(uniq) and uniq[py] == ky and pz < len(uniq) and uniq[pz] == kz:
+                    if _find(root, py) == _find(root, pz):
+                        red[t] = True
+                        break
+    n_tri = len(tri) - int(red.sum())
+
+    # merged arrays, grouped by family (stable)
+    n_all = n_c + n_tri
+    kinds = np.empty(n_all, dtype=np.int8)
+    faces = np.full((n_all, 4), -1, dtype=np.int64)
+    source = np.full((n_all, 2), -1, dtype=np.int64)
+    row_block = np.empty(n_all, dtype=np.int64)
+    row_at = np.empty(n_all, dtype=np.int64)
+    w = 0
+    for want in range(3):
+        for c in range(n_c):
+            if kind[c] == want:
+                kinds[w] = want
+                faces[w] = rows[c]
+                source[w] = rows_e[c]
+                row_block[w], row_at[w] = block[c], c
+                w += 1
+    for t in range(len(tri)):
+        if not red[t]:
+            row_block[w], row_at[w] = 6, n_c + t
+            kinds[w] = 3
+            faces[w, 0] = tri[t] // (n_f * n_f)
+            faces[w, 1] = (tri[t] // n_f) % n_f
+            faces[w, 2] = tri[t] % n_f
+            w += 1
+    # literals; a missing pair is reported for the first one in the numpy order (family
+    # block, then literal, then row)
+    lit_var = np.full((n_all, 6), n_p, dtype=np.int64)
+    lit_sign = np.ones((n_all, 6), dtype=np.int8)
+    bad_at = np.int64(-1)
+    bad_x = np.int64(-1)
+    bad_y = np.int64(-1)
+    for r in range(n_all):
+        kd = kinds[r]
+        for t in range(lit_n[kd]):
+            x, y = faces[r, lit_pos[kd, t, 0]], faces[r, lit_pos[kd, t, 1]]
+            key = min(x, y) * n_f + max(x, y)
+            k = np.searchsorted(pair_keys, key)
+            if k < n_p and pair_keys[k] == key and x != y:
+                lit_var[r, t] = k
+                lit_sign[r, t] = 1 if x < y else -1
+            else:
+                # the numpy order: the pass's block, then the literal, then the row
+                at = (row_block[r] * 6 + t) * (n_c + len(tri) + 1) + row_at[r]
+                if bad_at < 0 or at < bad_at:
+                    bad_at, bad_x, bad_y = at, x, y
+    status = np.int64(1 if bad_at >= 0 else 0)
+
+    # unit constraints of M/V creases: B above A iff (V and A up) or (M and A flipped)
+    n_mv = 0
+    for e in range(n_e):
+        if (assign[e] == 77 or assign[e] == 86) and ef[e, 0] >= 0 and ef[e, 1] >= 0:
+            n_mv += 1
+    unit_var = np.empty(n_mv, dtype=np.int64)
+    unit_value = np.empty(n_mv, dtype=np.int8)
+    unit_edge = np.empty(n_mv, dtype=np.int64)
+    w = 0
+    for e in range(n_e):
+        if (assign[e] == 77 or assign[e] == 86) and ef[e, 0] >= 0 and ef[e, 1] >= 0:
+            a, b = ef[e, 0], ef[e, 1]
+            val = orient[a] * (1 if assign[e] == 86 else -1)
+            key = min(a, b) * n_f + max(a, b)
+            k = np.searchsorted(pair_keys, key)
+            if not (k < n_p and pair_keys[k] == key) and status == 0:
+                status, bad_x, bad_y = 2, b, a
+            unit_var[w], unit_edge[w] = k, e
+            unit_value[w] = val * (1 if b < a else -1)
+            w += 1
+    return (
+        pairs,
+        kinds,
+        faces,
+        lit_var,
+        lit_sign,
+        source,
+        unit_var,
+        unit_value,
+        unit_edge,
+        n_trans_all,
+        status,
+        bad_x,
+        bad_y,
     )

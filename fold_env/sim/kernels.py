@@ -19,6 +19,7 @@ import numpy as np
 __all__ = [
     "compiled",
     "fold_finish",
+    "helper",
     "hinges_clear",
     "kernel",
     "lines_cut_faces",
@@ -51,8 +52,21 @@ def compiled(fn: Callable) -> Callable:
     if got is None:
         from numba import njit
 
+        # the helpers it calls must be compiled first: their module names then refer to
+        # the compiled versions (which Python callers may use just the same)
+        for name in fn.__code__.co_names:
+            dep = fn.__globals__.get(name)
+            if getattr(dep, "_kernel_helper", False):
+                fn.__globals__[name] = compiled(dep)
         got = _COMPILED[key] = njit(cache=True, nogil=True)(fn)
     return got
+
+
+def helper(fn: Callable) -> Callable:
+    """Mark ``fn`` as a function that kernels call: it stays a plain function until a
+    kernel that names it is compiled (:func:`compiled` compiles it first)."""
+    fn._kernel_helper = True  # type: ignore[attr-defined]
+    return fn
 
 
 def _new_overlaps(

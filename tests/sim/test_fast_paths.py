@@ -62,10 +62,15 @@ def test_candidate_pairs_match_brute_force(seed: int) -> None:
 
 
 def test_cluster_lowest_index_wins() -> None:
+    from fold_env.sim.arrangement import _cluster
+
     pts = np.array([[0.0, 0.0], [1.0, 0.0], [1e-12, 0.0], [1.0, 1e-12], [2.0, 2.0]])
-    lab, reps = cons._cluster(pts, 1e-9)
+    lab, reps = _cluster(pts, 1e-9)
     assert lab.tolist() == [0, 1, 0, 1, 2]
-    assert np.array_equal(reps, pts[[0, 1, 4]])
+    assert reps.tolist() == [0, 1, 4]
+    # single linkage: a chain of points each within eps of the next is one cluster
+    chain = np.array([[3.0, 0.0], [0.0, 0.0], [2.0, 0.0], [1.0, 0.0]]) * 0.9e-9
+    assert _cluster(chain, 1e-9)[0].tolist() == [0, 0, 0, 0]
 
 
 def test_cached_cp_data_per_pattern() -> None:
