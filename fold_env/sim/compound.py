@@ -39,6 +39,7 @@ import numpy as np
 
 from ..cp.pattern import CreasePattern
 from .flat import flat_geometry
+from .kernels import kernel
 from .linefold import LineFoldOutcome, geometry_of, layer_assignment, old_orders
 from .reasons import Attribution, Reason
 from .state import FoldState, _mark_layers_checked
@@ -52,23 +53,53 @@ Segment = tuple[Sequence[float], Sequence[float], str]
 
 
 def edges_on_segment(state: FoldState, p: Sequence[float], q: Sequence[float]) -> np.ndarray:
-    """Ids of the CP edges (paper coordinates) lying on the paper segment p–q."""
+    """Ids of the CP edges (paper coordinates) lying on the paper segment p–q: both ends
+    within 1e-9 (of the pattern's size) of its line and of its extent; outline edges
+    excluded."""
     cp = state.cp
-    tol = 1e-9 * cp.scale
-    p_, q_ = np.asarray(p, float), np.asarray(q, float)
-    v = q_ - p_
-    length = float(np.hypot(*v))
-    if length <= tol:
-        return np.zeros(0, dtype=np.int64)
-    u = v / length
-    nrm = np.array([-u[1], u[0]])
-    ends = cp.vertices_coords[cp.edges_vertices]  # (E, 2, 2)
-    off = np.abs((ends - p_) @ nrm)
-    along = (ends - p_) @ u
-    on = (
-        (off <= tol).all(axis=1) & (along >= -tol).all(axis=1) & (along <= length + tol).all(axis=1)
+    return _edges_on_segment(
+        cp.vertices_coords,
+        cp.edges_vertices,
+        cp.edges_is_boundary,
+        float(p[0]),
+        float(p[1]),
+        float(q[0]),
+        float(q[1]),
+        1e-9 * cp.scale,
     )
-    return np.flatnonzero(on & ~cp.edges_is_boundary)
+
+
+@kernel
+def _edges_on_segment(
+    coords: np.ndarray,
+    ev: np.ndarray,
+    boundary: np.ndarray,
+    px: float,
+    py: float,
+    qx: float,
+    qy: float,
+    tol: float,
+) -> np.ndarray:
+    vx, vy = qx - px, qy - py
+    length = np.hypot(vx, vy)
+    out = np.empty(len(ev), dtype=np.int64)
+    n = 0
+    if length <= tol:
+        return out[:0]
+    ux, uy = vx / length, vy / length
+    for e in range(len(ev)):
+        if boundary[e]:
+            continue
+        on = True
+        for k in range(2):
+            wx, wy = coords[ev[e, k], 0] - px, coords[ev[e, k], 1] - py
+            along = wx * ux + wy * uy
+            if abs(wy * ux - wx * uy) > tol or along < -tol or along > length + tol:
+                on = False
+        if on:
+            out[n] = e
+            n += 1
+    return out[:n].copy()
 
 
 def collapse(
@@ -180,7 +211,7 @@ def refold(
     moved = state.evolve(faces_matrix=mats, faces_translation=trans)
 
     # 3. layer order.
-    alpha = np.nan_to_num(target, nan=180.0)
+    alpha = np.where(np.isnan(target), 180.0, target)
     assign = layer_assignment(moved.evolve(alpha=alpha.copy()))
     assign[free] = "U"
     try:
@@ -189,7 +220,12 @@ def refold(
         return _fail(Reason.PRECONDITION, message=f"degenerate folded geometry: {exc}")
     pairs = np.asarray(problem.pairs, dtype=np.int64).reshape(-1, 2)
     # The motion of each face: T_f = new ∘ old⁻¹ (orthogonal part's sign is what matters).
-    det = np.sign(np.linalg.det(mats) * np.linalg.det(state.faces_matrix))
+    # the sign of det(A_new) det(A_old): orthogonal parts, so the 2x2 formula's sign is exact
+    old_m = state.faces_matrix
+    det = np.sign(
+        (mats[:, 0, 0] * mats[:, 1, 1] - mats[:, 0, 1] * mats[:, 1, 0])
+        * (old_m[:, 0, 0] * old_m[:, 1, 1] - old_m[:, 0, 1] * old_m[:, 1, 0])
+    )
     motion_a = np.einsum("fij,fkj->fik", mats, state.faces_matrix)  # A_new A_oldᵀ
     motion_t = trans - np.einsum("fij,fj->fi", motion_a, state.faces_translation)
     # Each overlapping pair: new (no old order), both faces unmoved (the old order is
@@ -255,17 +291,27 @@ def refold(
 
 def _faces_at(cp: CreasePattern, point: np.ndarray) -> list[int]:
     """The faces (paper) with ``point`` strictly inside: none when it lies off the paper
-    or within a hair of a crease or the outline (its face would be ambiguous)."""
-    from .constraints import _cells_faces
+    or within a hair (1e-12 of the pattern's size) of a crease or the outline (its face
+    would be ambiguous)."""
+    from .arrangement import faces_containing
 
-    ends = cp.vertices_coords[cp.edges_vertices]  # (E, 2, 2)
-    a, d = ends[:, 0], ends[:, 1] - ends[:, 0]
-    u = np.clip(((point - a) * d).sum(axis=1) / (d * d).sum(axis=1), 0.0, 1.0)
-    gap = np.hypot(*(a + u[:, None] * d - point).T)
-    if gap.min(initial=np.inf) <= 1e-12 * cp.scale:
+    x, y = float(point[0]), float(point[1])
+    if _gap_to_edges(cp.vertices_coords, cp.edges_vertices, x, y) <= 1e-12 * cp.scale:
         return []
-    _, faces = _cells_faces(point[None], cp.vertices_coords, cp.faces_vertices)
+    _, faces = faces_containing(np.array([[x, y]]), cp.vertices_coords, cp.faces_vertices)
     return faces.tolist()
+
+
+@kernel
+def _gap_to_edges(coords: np.ndarray, ev: np.ndarray, x: float, y: float) -> float:
+    """The distance from (x, y) to the nearest edge (segment) of the pattern."""
+    best = np.inf
+    for e in range(len(ev)):
+        ax, ay = coords[ev[e, 0], 0], coords[ev[e, 0], 1]
+        dx, dy = coords[ev[e, 1], 0] - ax, coords[ev[e, 1], 1] - ay
+        u = min(max(((x - ax) * dx + (y - ay) * dy) / (dx * dx + dy * dy), 0.0), 1.0)
+        best = min(best, np.hypot(ax + u * dx - x, ay + u * dy - y))
+    return best
 
 
 #: A preference the layer search branches on before the others (see
