@@ -12,6 +12,7 @@ The numpy version each one replaced stays in the tests as its reference
 from __future__ import annotations
 
 import functools
+import types
 from collections.abc import Callable
 
 import numpy as np
@@ -28,16 +29,20 @@ __all__ = [
     "side_of_faces",
 ]
 
-_COMPILED: dict[str, Callable] = {}
+_COMPILED: dict[Callable, Callable] = {}
 
 
 def kernel(fn: Callable) -> Callable:
     """``fn`` (plain arrays and numbers in, out) as a kernel: compiled by numba on its
     first call, then called directly (:func:`compiled`)."""
+    dispatcher: Callable | None = None
 
     @functools.wraps(fn)
     def call(*args: object) -> object:
-        return compiled(fn)(*args)
+        nonlocal dispatcher  # held here: a hot kernel is called thousands of times a second
+        if dispatcher is None:
+            dispatcher = compiled(fn)
+        return dispatcher(*args)
 
     return call
 
@@ -47,8 +52,9 @@ def compiled(fn: Callable) -> Callable:
 
     ``fn`` must be a module-level function on plain arrays and numbers (numba's cache
     finds it by its module and name)."""
-    key = f"{fn.__module__}.{fn.__qualname__}"
-    got = _COMPILED.get(key)
+    if not isinstance(fn, types.FunctionType):
+        return fn  # a helper's module name already refers to its compiled version
+    got = _COMPILED.get(fn)
     if got is None:
         from numba import njit
 
@@ -56,9 +62,9 @@ def compiled(fn: Callable) -> Callable:
         # the compiled versions (which Python callers may use just the same)
         for name in fn.__code__.co_names:
             dep = fn.__globals__.get(name)
-            if getattr(dep, "_kernel_helper", False):
+            if isinstance(dep, types.FunctionType) and getattr(dep, "_kernel_helper", False):
                 fn.__globals__[name] = compiled(dep)
-        got = _COMPILED[key] = njit(cache=True, nogil=True)(fn)
+        got = _COMPILED[fn] = njit(cache=True, nogil=True)(fn)
     return got
 
 

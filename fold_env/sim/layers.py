@@ -49,9 +49,9 @@ from .constraints import (
     build_layer_problem,
     constraint_tables,
     csr_gather,
-    csr_index,
 )
 from .flat import FlatGeometry
+from .kernels import helper, kernel
 
 __all__ = [
     "Constraint",
@@ -176,46 +176,45 @@ class LayerSolver:
 
     def _set(self, var: np.ndarray, value: np.ndarray) -> np.ndarray:
         """Assign (vectorized) and update the codes; returns the touched constraints."""
-        self.vals[var] = value
-        idx, owner = csr_index(self._vc_off, var)
-        if len(idx) == 0:
-            return idx
-        cons = self._vc_idx[idx]
-        np.add.at(self.code, cons, np.where(value[owner] > 0, self._occ_wp[idx], self._occ_wm[idx]))
-        mark = np.zeros(len(self.code), dtype=bool)
-        mark[cons] = True
-        return np.flatnonzero(mark)
+        return _set_vars(
+            self.vals,
+            self.code,
+            np.asarray(var, dtype=np.int64),
+            np.asarray(value, dtype=np.int8),
+            self._vc_off,
+            self._vc_idx,
+            self._occ_wp,
+            self._occ_wm,
+        )
 
     def propagate(self, touched: np.ndarray) -> np.ndarray:
         """Propagate from the constraints ``touched`` by the latest assignments; returns
-        every variable assigned on the way. Raises :class:`_ConflictError` (state left as is)."""
+        every variable assigned on the way. Raises :class:`_ConflictError` (state left as
+        is: the rounds before the conflict stay assigned).
+
+        Rounds, as a compiled kernel (:func:`_propagate`): every touched constraint is
+        looked up at once; a conflict in any of them stops; otherwise every literal they
+        force is assigned (the first constraint forcing a variable is its reason; two
+        forcing it both ways is a conflict), and the constraints those touch are the next
+        round's."""
         tab = self._tab
-        reason = self.reason
-        out: list[np.ndarray] = []
-        cons = touched
-        while len(cons):
-            code = self.code[cons]
-            bad = tab.conflict[code]
-            if bad.any():
-                raise _ConflictError(cons[bad].tolist())
-            imp = tab.implied[code]
-            r, c = np.nonzero(imp)
-            if len(r) == 0:
-                break
-            v = self._lit_var[cons[r], c]
-            val = imp[r, c] * self._lit_sign[cons[r], c]
-            uv, first = np.unique(v, return_index=True)
-            uval = val[first]
-            if len(uv) < len(v):
-                clash = val != uval[np.searchsorted(uv, v)]
-                if clash.any():
-                    k = int(np.flatnonzero(clash)[0])
-                    other = int(first[np.searchsorted(uv, v[k])])
-                    raise _ConflictError([int(cons[r[k]]), int(cons[r[other]])], var=int(v[k]))
-            reason[uv] = cons[r[first]]
-            out.append(uv)
-            cons = self._set(uv, uval)
-        return np.concatenate(out) if out else np.zeros(0, dtype=np.int64)
+        out, status, cons, var = _propagate(
+            self.vals,
+            self.code,
+            self.reason,
+            np.asarray(touched, dtype=np.int64),
+            tab.conflict,
+            tab.implied,
+            self._lit_var,
+            self._lit_sign,
+            self._vc_off,
+            self._vc_idx,
+            self._occ_wp,
+            self._occ_wm,
+        )
+        if status:
+            raise _ConflictError(cons.tolist(), var=int(var))
+        return out
 
     def _assign(self, var: np.ndarray, value: np.ndarray, why: np.ndarray) -> np.ndarray:
         """Assign seeds (checking them against each other and the state) and propagate.
@@ -630,3 +629,133 @@ def solve_layers(
         geometry = flat_geometry(cp, np.isin(assign, FOLDED))
     problem = build_layer_problem(cp, geometry, assign)
     return LayerSolver(problem).solve(**solve_kwargs)
+
+
+# ----------------------------------------------------------------------------- kernels
+# Propagation rounds compiled (numba, :mod:`fold_env.sim.kernels`): the numpy rounds they
+# replaced cost a dozen array calls each; ``tests/sim/test_layers.py`` keeps those as the
+# reference and compares states, results and conflicts.
+
+
+@kernel
+def _set_vars(
+    vals: np.ndarray,
+    code: np.ndarray,
+    var: np.ndarray,
+    value: np.ndarray,
+    vc_off: np.ndarray,
+    vc_idx: np.ndarray,
+    occ_wp: np.ndarray,
+    occ_wm: np.ndarray,
+) -> np.ndarray:
+    return _set_codes(vals, code, var, value, vc_off, vc_idx, occ_wp, occ_wm)
+
+
+@helper
+def _set_codes(
+    vals: np.ndarray,
+    code: np.ndarray,
+    var: np.ndarray,
+    value: np.ndarray,
+    vc_off: np.ndarray,
+    vc_idx: np.ndarray,
+    occ_wp: np.ndarray,
+    occ_wm: np.ndarray,
+) -> np.ndarray:
+    """Assign ``var`` (distinct) their values, add each occurrence's code increment, and
+    return the touched constraints, sorted."""
+    mark = np.zeros(len(code), dtype=np.bool_)
+    n = 0
+    for k in range(len(var)):
+        v = var[k]
+        vals[v] = value[k]
+        for x in range(vc_off[v], vc_off[v + 1]):
+            c = vc_idx[x]
+            code[c] += occ_wp[x] if value[k] > 0 else occ_wm[x]
+            if not mark[c]:
+                mark[c] = True
+                n += 1
+    out = np.empty(n, dtype=np.int64)
+    w = 0
+    for c in range(len(code)):
+        if mark[c]:
+            out[w] = c
+            w += 1
+    return out
+
+
+@kernel
+def _propagate(
+    vals: np.ndarray,
+    code: np.ndarray,
+    reason: np.ndarray,
+    touched: np.ndarray,
+    conflict: np.ndarray,
+    implied: np.ndarray,
+    lit_var: np.ndarray,
+    lit_sign: np.ndarray,
+    vc_off: np.ndarray,
+    vc_idx: np.ndarray,
+    occ_wp: np.ndarray,
+    occ_wm: np.ndarray,
+) -> tuple[np.ndarray, int, np.ndarray, int]:
+    """The rounds of :meth:`LayerSolver.propagate`: ``(assigned, status, constraints,
+    var)``; status 1: the constraints of a round in conflict; 2: two constraints forcing
+    ``var`` both ways (the first to force it, then the first to disagree)."""
+    n_var = len(vals)
+    out = np.empty(n_var, dtype=np.int64)
+    n_out = 0
+    cons = touched
+    first_of = np.full(n_var, -1, dtype=np.int64)  # per variable: its entry this round
+    while len(cons):
+        n_bad = 0
+        for c in cons:
+            if conflict[code[c]]:
+                n_bad += 1
+        if n_bad:
+            bad = np.empty(n_bad, dtype=np.int64)
+            w = 0
+            for c in cons:
+                if conflict[code[c]]:
+                    bad[w] = c
+                    w += 1
+            return out[:n_out].copy(), 1, bad, -1
+        # the forced literals, row by row (the order numpy's nonzero gives)
+        m = 0
+        for c in cons:
+            for t in range(implied.shape[1]):
+                if implied[code[c], t] != 0:
+                    m += 1
+        if m == 0:
+            break
+        ev = np.empty(m, dtype=np.int64)
+        eval_ = np.empty(m, dtype=np.int8)
+        ec = np.empty(m, dtype=np.int64)
+        m = 0
+        for c in cons:
+            for t in range(implied.shape[1]):
+                x = implied[code[c], t]
+                if x != 0:
+                    ev[m], eval_[m], ec[m] = lit_var[c, t], x * lit_sign[c, t], c
+                    m += 1
+        # the first entry of each variable decides; a later one disagreeing is a conflict
+        for k in range(m):
+            v = ev[k]
+            f = first_of[v]
+            if f < 0:
+                first_of[v] = k
+            elif eval_[f] != eval_[k]:
+                for kk in range(m):
+                    first_of[ev[kk]] = -1
+                return out[:n_out].copy(), 2, np.array([ec[k], ec[f]]), v
+        uv = np.unique(ev)
+        uval = np.empty(len(uv), dtype=np.int8)
+        for k in range(len(uv)):
+            f = first_of[uv[k]]
+            uval[k] = eval_[f]
+            reason[uv[k]] = ec[f]
+            first_of[uv[k]] = -1
+            out[n_out] = uv[k]
+            n_out += 1
+        cons = _set_codes(vals, code, uv, uval, vc_off, vc_idx, occ_wp, occ_wm)
+    return out[:n_out].copy(), 0, np.empty(0, dtype=np.int64), -1
