@@ -48,7 +48,7 @@ CATEGORY_MODULES: tuple[str, ...] = (
     # complex
     "crane",
     "twist_tessellation",
-    "box_pleat_insect",
+    "stag_beetle",
     "long_tail_bird",
     "dove",
 )

@@ -1,10 +1,10 @@
 """Complex-tier OrigamiCode categories, second batch: the traditional frog (frog base +
-narrowing) and the box-pleated insect (a segmented box-pleated base, pleat by pleat).
+narrowing) and the stag beetle (bird base: mandibles, hooks, wings down as the body).
 The frog is pending (its builds are strict expected failures, the rest runs).
 
 Every setting folds validly in line mode, the frog base reproduces models.md §1b's frog
-base crease for crease, the box-pleated patterns lie on the 16-grid, settings give
-distinct crease patterns, and a sample of symmetries maps valid programs to valid programs
+base crease for crease, the stag beetle's flat shape has its mandibles on either side of
+the body, settings give distinct crease patterns, and a sample of symmetries maps valid programs to valid programs
 folding the mapped pattern. The frog's base is replayed once per symmetry and each
 setting's tail runs from it.
 """
@@ -19,14 +19,15 @@ from catalog_helpers import cp_key, final_cp
 
 from fold_env.cp.canonical import apply_symmetry
 from fold_env.sim.program import ProgramRun, run_line_program
+from fold_env.sim.state import FoldState
 from fold_env.tasks.build import TaskBuildError, build_instance, setting_key
-from fold_env.tasks.catalog import box_pleat_insect, traditional_frog
+from fold_env.tasks.catalog import stag_beetle, traditional_frog
 from fold_env.tasks.catalog._bases import FROG_BASE
 from fold_env.tasks.symmetry import SYMMETRY_NAMES, transform_program
 from fold_env.tasks.types import Category
 
 CATEGORIES: dict[str, Category] = {
-    c.CATEGORY.name: c.CATEGORY for c in (traditional_frog, box_pleat_insect)
+    c.CATEGORY.name: c.CATEGORY for c in (traditional_frog, stag_beetle)
 }
 
 R, H = np.sqrt(2) / 4, 0.5
@@ -174,25 +175,30 @@ def test_frog_base_reproduces_the_reference_crease_for_crease() -> None:
     assert np.allclose(covered, lengths, atol=1e-9)  # and every reference run is there
 
 
-def test_box_pleat_creases_lie_on_the_16_grid() -> None:
-    for s in box_pleat_insect.CATEGORY.settings()[::5]:
-        st = replay("box_pleat_insect", setting_key(s)).final
-        cp = st.cp
-        folded = np.flatnonzero(np.isin(st.z, ["M", "V"]))
-        assert len(folded) > 0
-        for e in folded:
-            p, q = cp.vertices_coords[cp.edges_vertices[e]] * 16
-            d = q - p
-            assert abs(d[0]) < 1e-9 or abs(d[1]) < 1e-9 or abs(abs(d[0]) - abs(d[1])) < 1e-9
-            # the crease's line passes through grid points (offset an integer)
-            off = (
-                p[1]
-                if abs(d[1]) < 1e-9
-                else p[0]
-                if abs(d[0]) < 1e-9
-                else p[1] - np.sign(d[0] * d[1]) * p[0]
-            )
-            assert abs(off - round(off)) < 1e-7
+def _folded_at(state: FoldState, p: tuple[float, float]) -> np.ndarray:
+    """Where the paper vertex at ``p`` lies in the flat folded state."""
+    d = np.hypot(*(state.cp.vertices_coords - np.asarray(p, float)).T)
+    assert d.min() < 1e-9
+    return state.vertices_folded[int(np.argmin(d))]
+
+
+def test_stag_beetle_mandibles_spread_on_either_side_of_the_body() -> None:
+    # Seen flat: both wings' tips (paper (0, 0), (1, 1)) meet at the body's end; the
+    # mandibles' (hooked) tips, paper (1, 0) and (0, 1), are mirror images across the axis
+    # from there through the head (the paper centre), over 0.1 off it, and more than 0.3 of
+    # the way from the body's end to the head.
+    for s in stag_beetle.CATEGORY.settings():
+        st = replay("stag_beetle", setting_key(s)).final
+        end, end2, head, m1, m2 = (
+            _folded_at(st, p) for p in ((0, 0), (1, 1), (0.5, 0.5), (1, 0), (0, 1))
+        )
+        assert np.allclose(end, end2, atol=1e-9)
+        length = float(np.linalg.norm(head - end))
+        axis = (head - end) / length
+        normal = np.array([-axis[1], axis[0]])
+        (a1, n1), (a2, n2) = (((m - end) @ axis, (m - head) @ normal) for m in (m1, m2))
+        assert abs(a1 - a2) < 1e-9 and abs(n1 + n2) < 1e-9
+        assert abs(n1) > 0.1 and a1 > 0.3 * length
 
 
 #: Pending categories (fold_env.tasks.registry.PENDING_MODULES): their builds are strict
