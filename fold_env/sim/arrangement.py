@@ -236,6 +236,33 @@ def _unique_inverse(keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return uniq[: m + 1], inverse
 
 
+@helper
+def _grouped(group: np.ndarray, n_groups: int, key: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A stable sort by ``group`` (integers below ``n_groups``), then by ``key`` (as a
+    lexsort): the order, and where each group starts in it (``n_groups + 1`` offsets).
+    Counting sort by group, insertion sort by key within one (groups hold a few items)."""
+    n = len(group)
+    start = np.zeros(n_groups + 1, dtype=np.int64)
+    for e in range(n):
+        start[group[e] + 1] += 1
+    for s in range(n_groups):
+        start[s + 1] += start[s]
+    fill = start[:-1].copy()
+    order = np.empty(n, dtype=np.int64)
+    for e in range(n):
+        order[fill[group[e]]] = e
+        fill[group[e]] += 1
+    for s in range(n_groups):
+        for x in range(start[s] + 1, start[s + 1]):
+            cur = order[x]
+            y = x - 1
+            while y >= start[s] and key[order[y]] > key[cur]:
+                order[y + 1] = order[y]
+                y -= 1
+            order[y + 1] = cur
+    return order, start
+
+
 def _merge_points(vertices: np.ndarray, edges: np.ndarray, eps: float):
     """Step 1: merged points, unique folded segments (point pairs, lower id first), each
     CP edge's segment, the segments' ends and lengths; ``bad`` when an edge folds onto a
@@ -357,26 +384,8 @@ def _split_segments(
         pts = pts0.copy()
     n_p = pts.shape[0]
 
-    # sort the entries by segment, then parameter (stable, as a lexsort): counting sort by
-    # segment, insertion sort by parameter within one (a segment holds a few points)
-    start = np.zeros(n_u + 1, dtype=np.int64)
-    for e in range(n):
-        start[seg_ids[e] + 1] += 1
-    for s in range(n_u):
-        start[s + 1] += start[s]
-    fill = start[:-1].copy()
-    order = np.empty(n, dtype=np.int64)
-    for e in range(n):
-        order[fill[seg_ids[e]]] = e
-        fill[seg_ids[e]] += 1
-    for s in range(n_u):
-        for x in range(start[s] + 1, start[s + 1]):
-            cur = order[x]
-            y = x - 1
-            while y >= start[s] and seg_t[order[y]] > seg_t[cur]:
-                order[y + 1] = order[y]
-                y -= 1
-            order[y + 1] = cur
+    # the entries by segment, then parameter (stable, as a lexsort)
+    order, _ = _grouped(seg_ids[:n], n_u, seg_t[:n])
     # consecutive points on a unique segment bound a piece of it
     sub_key = np.empty(n, dtype=np.int64)
     parent = np.empty(n, dtype=np.int64)
@@ -398,16 +407,7 @@ def _split_segments(
 
     # (segment, CP edge) incidences, through the unique folded segments
     n_e = edges.shape[0]
-    e_start = np.zeros(n_u + 1, dtype=np.int64)
-    for e in range(n_e):
-        e_start[edge_useg[e] + 1] += 1
-    for s in range(n_u):
-        e_start[s + 1] += e_start[s]
-    e_fill = e_start[:-1].copy()
-    e_of = np.empty(n_e, dtype=np.int64)
-    for e in range(n_e):
-        e_of[e_fill[edge_useg[e]]] = e
-        e_fill[edge_useg[e]] += 1
+    e_of, e_start = _grouped(edge_useg, n_u, np.zeros(n_e))
     n_inc = 0
     for r in range(n_sub):
         n_inc += e_start[parent[r] + 1] - e_start[parent[r]]
@@ -462,24 +462,7 @@ def _cells(
         tails[2 * s], heads[2 * s] = segments[s, 0], segments[s, 1]
         tails[2 * s + 1], heads[2 * s + 1] = segments[s, 1], segments[s, 0]
     # rotation system: each point's outgoing half-edges by angle (stable, as a lexsort)
-    offsets = np.zeros(n_p + 1, dtype=np.int64)
-    for h in range(n_h):
-        offsets[tails[h] + 1] += 1
-    for p in range(n_p):
-        offsets[p + 1] += offsets[p]
-    fill = offsets[:-1].copy()
-    order = np.empty(n_h, dtype=np.int64)
-    for h in range(n_h):
-        order[fill[tails[h]]] = h
-        fill[tails[h]] += 1
-    for p in range(n_p):
-        for x in range(offsets[p] + 1, offsets[p + 1]):
-            cur = order[x]
-            y = x - 1
-            while y >= offsets[p] and angle[order[y]] > angle[cur]:
-                order[y + 1] = order[y]
-                y -= 1
-            order[y + 1] = cur
+    order, offsets = _grouped(tails, n_p, angle)
     position = np.empty(n_h, dtype=np.int64)
     for x in range(n_h):
         position[order[x]] = x - offsets[tails[order[x]]]

@@ -838,13 +838,9 @@ def _layer_constraints(
     status = np.int64(1 if bad_at >= 0 else 0)
 
     # unit constraints of M/V creases: B above A iff (V and A up) or (M and A flipped)
-    n_mv = 0
-    for e in range(n_e):
-        if (assign[e] == 77 or assign[e] == 86) and ef[e, 0] >= 0 and ef[e, 1] >= 0:
-            n_mv += 1
-    unit_var = np.empty(n_mv, dtype=np.int64)
-    unit_value = np.empty(n_mv, dtype=np.int8)
-    unit_edge = np.empty(n_mv, dtype=np.int64)
+    unit_var = np.empty(n_e, dtype=np.int64)
+    unit_value = np.empty(n_e, dtype=np.int8)
+    unit_edge = np.empty(n_e, dtype=np.int64)
     w = 0
     for e in range(n_e):
         if (assign[e] == 77 or assign[e] == 86) and ef[e, 0] >= 0 and ef[e, 1] >= 0:
@@ -864,9 +860,9 @@ def _layer_constraints(
         lit_var,
         lit_sign,
         source,
-        unit_var,
-        unit_value,
-        unit_edge,
+        unit_var[:w].copy(),
+        unit_value[:w].copy(),
+        unit_edge[:w].copy(),
         n_trans_all,
         status,
         bad_x,

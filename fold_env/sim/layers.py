@@ -51,7 +51,7 @@ from .constraints import (
     csr_gather,
 )
 from .flat import FlatGeometry
-from .kernels import helper, kernel
+from .kernels import compiled, helper, kernel
 
 __all__ = [
     "Constraint",
@@ -176,7 +176,7 @@ class LayerSolver:
 
     def _set(self, var: np.ndarray, value: np.ndarray) -> np.ndarray:
         """Assign (vectorized) and update the codes; returns the touched constraints."""
-        return _set_vars(
+        return compiled(_set_codes)(
             self.vals,
             self.code,
             np.asarray(var, dtype=np.int64),
@@ -635,20 +635,6 @@ def solve_layers(
 # Propagation rounds compiled (numba, :mod:`fold_env.sim.kernels`): the numpy rounds they
 # replaced cost a dozen array calls each; ``tests/sim/test_layers.py`` keeps those as the
 # reference and compares states, results and conflicts.
-
-
-@kernel
-def _set_vars(
-    vals: np.ndarray,
-    code: np.ndarray,
-    var: np.ndarray,
-    value: np.ndarray,
-    vc_off: np.ndarray,
-    vc_idx: np.ndarray,
-    occ_wp: np.ndarray,
-    occ_wm: np.ndarray,
-) -> np.ndarray:
-    return _set_codes(vals, code, var, value, vc_off, vc_idx, occ_wp, occ_wm)
 
 
 @helper

@@ -9,14 +9,13 @@ about 1 ms) rather than arithmetic, which is why the simulator now runs compiled
 
 from __future__ import annotations
 
-from functools import lru_cache
-
 import numpy as np
 from scipy.spatial import cKDTree
 
 from fold_env.cp.embedding import rotation_system
 from fold_env.cp.planarize import candidate_pairs as _candidate_pairs
 from fold_env.sim.arrangement import Arrangement
+from fold_env.sim.arrangement import padded_faces as _padded_faces
 from fold_env.sim.constraints import _components, _stack, _unique, join_on
 
 
@@ -223,19 +222,6 @@ def build_arrangement(
         inc_side=inc_side,
         eps=eps,
     )
-
-
-@lru_cache(maxsize=64)
-def _padded_faces(faces_vertices: tuple[tuple[int, ...], ...]) -> tuple[np.ndarray, np.ndarray]:
-    """``(F, K)`` vertex cycles padded by repeating the last vertex (the padded sides have
-    zero length and never cross), and the same rolled by one (each side's far end).
-    Depends on the CP only, so it is computed once per pattern."""
-    k = max(len(f) for f in faces_vertices)
-    fv = np.array([list(f) + [f[-1]] * (k - len(f)) for f in faces_vertices], dtype=np.int64)
-    nxt = np.roll(fv, -1, axis=1)
-    for arr in (fv, nxt):
-        arr.setflags(write=False)
-    return fv, nxt
 
 
 def _cells_faces(
