@@ -483,6 +483,7 @@ def build_layer_problem(
         bool(reduce_transitivity),
         _LIT_POS,
         _LIT_N,
+        DENSE_KEYS,
     )
     if status:
         raise ValueError(
@@ -524,8 +525,14 @@ for _k, _lits in enumerate(LITERALS):
 _LIT_N = np.array([len(x) for x in LITERALS], dtype=np.int64)
 
 
+#: Key spaces up to this size get direct tables and marks (numba's sort and many binary
+#: searches cost more than filling them); read on every build, so tests can lower it to
+#: run the sorted-search paths.
+DENSE_KEYS = 1 << 22
+
+
 @helper
-def _combo_keys(offsets: np.ndarray, faces: np.ndarray, r: int, n_f: int) -> np.ndarray:
+def _combo_keys(offsets: np.ndarray, faces: np.ndarray, r: int, n_f: int, dense: int) -> np.ndarray:
     """Sorted unique r-subsets (r = 2, 3) of the faces sharing a cell, in base n_f."""
     total = 0
     for c in range(len(offsets) - 1):
@@ -544,7 +551,44 @@ def _combo_keys(offsets: np.ndarray, faces: np.ndarray, r: int, n_f: int) -> np.
                     for z in range(y + 1, hi):
                         keys[w] = (faces[x] * n_f + faces[y]) * n_f + faces[z]
                         w += 1
-    return np.unique(keys)
+    space = n_f**r
+    if space > dense:
+        return np.unique(keys)
+    mark = np.zeros(space, dtype=np.bool_)
+    n = 0
+    for k in keys:
+        if not mark[k]:
+            mark[k] = True
+            n += 1
+    out = np.empty(n, dtype=np.int64)
+    w = 0
+    for k in range(space):
+        if mark[k]:
+            out[w] = k
+            w += 1
+    return out
+
+
+@helper
+def _key_table(keys: np.ndarray, space: int, dense: int) -> np.ndarray:
+    """For sorted distinct keys below ``space``: a direct table key -> index (-1: none),
+    or an empty array when the space is too large for one (:func:`_key_at` searches)."""
+    if space > dense:
+        return np.empty(0, dtype=np.int64)
+    table = np.full(space, -1, dtype=np.int64)
+    for k in range(len(keys)):
+        table[keys[k]] = k
+    return table
+
+
+@helper
+def _key_at(table: np.ndarray, keys: np.ndarray, x: int) -> int:
+    """The index of ``x`` among the sorted ``keys`` (-1: absent), by :func:`_key_table`'s
+    table or, without one, binary search."""
+    if len(table):
+        return table[x]
+    k = _lower_bound(keys, x)
+    return k if k < len(keys) and keys[k] == x else -1
 
 
 @helper
@@ -558,6 +602,19 @@ def _first_per_key(keys: np.ndarray) -> np.ndarray:
             out[n] = order[s]
             n += 1
     return out[:n]
+
+
+@helper
+def _lower_bound(a: np.ndarray, x: int) -> int:
+    """``np.searchsorted(a, x)`` of a sorted array (numba's is much slower per call)."""
+    lo, hi = 0, len(a)
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if a[mid] < x:
+            lo = mid + 1
+        else:
+            hi = mid
+    return lo
 
 
 @helper
@@ -586,14 +643,16 @@ def _layer_constraints(
     reduce_transitivity: bool,
     lit_pos: np.ndarray,
     lit_n: np.ndarray,
+    dense_limit: int,
 ):
     """The variables, the four families, their literals and the M/V unit constraints.
     ``assign``: the edges' assignment letters as code points. Returns the arrays of
     :class:`LayerProblem`, the full transitivity count, and (status, x, y): status 1 when
     faces x, y take part in a constraint but do not overlap (2: in a unit constraint)."""
     n_e = ef.shape[0]
-    pair_keys = _combo_keys(cells_offsets, cells_faces, 2, n_f)
+    pair_keys = _combo_keys(cells_offsets, cells_faces, 2, n_f, dense_limit)
     n_p = len(pair_keys)
+    pair_of = _key_table(pair_keys, n_f * n_f, dense_limit)
     pairs = np.empty((n_p, 2), dtype=np.int64)
     for k in range(n_p):
         pairs[k, 0], pairs[k, 1] = pair_keys[k] // n_f, pair_keys[k] % n_f
@@ -742,7 +801,7 @@ def _layer_constraints(
     # transitivity: triples sharing a cell, less those the taco constraints keep acyclic
     # (all three in one taco-taco or taco-tortilla; or, for some member X, the other two
     # linked in X's graph of taco-tortillas (A, B, X): "A and B on the same side of X")
-    tri = _combo_keys(cells_offsets, cells_faces, 3, n_f)
+    tri = _combo_keys(cells_offsets, cells_faces, 3, n_f, dense_limit)
     n_trans_all = len(tri)
     red = np.zeros(len(tri), dtype=np.bool_)
     if reduce_transitivity and len(tri):
@@ -759,35 +818,40 @@ def _layer_constraints(
             sub[w] = _sorted3(rows[c, 0], rows[c, 1], rows[c, 2], n_f)
             w += 1
         sub = np.unique(sub)
+        dense = n_f**3 <= dense_limit  # a mark of the triples, else binary search in sub
+        in_sub = np.zeros(n_f**3 if dense else 0, dtype=np.bool_)
+        if dense:
+            for k in sub:
+                in_sub[k] = True
+        no_table = np.empty(0, dtype=np.int64)
         nodes = np.empty(2 * n_ttort, dtype=np.int64)
         for c in range(n_ttort):
             r = n_tt + c
             nodes[2 * c] = rows[r, 2] * n_f + rows[r, 0]
             nodes[2 * c + 1] = rows[r, 2] * n_f + rows[r, 1]
         uniq = np.unique(nodes)
+        node_of = _key_table(uniq, n_f * n_f, dense_limit)
         root = np.arange(len(uniq))
         for c in range(n_ttort):
-            u = _find(root, np.searchsorted(uniq, nodes[2 * c]))
-            v = _find(root, np.searchsorted(uniq, nodes[2 * c + 1]))
+            u = _find(root, _key_at(node_of, uniq, nodes[2 * c]))
+            v = _find(root, _key_at(node_of, uniq, nodes[2 * c + 1]))
             if u != v:
                 root[max(u, v)] = min(u, v)
         for t in range(len(tri)):
             f0 = tri[t] // (n_f * n_f)
             f1 = (tri[t] // n_f) % n_f
             f2 = tri[t] % n_f
-            k = np.searchsorted(sub, tri[t])  # tri[t] is the key of a sorted triple
-            if k < len(sub) and sub[k] == tri[t]:
+            # tri[t] is the key of a sorted triple
+            if in_sub[tri[t]] if dense else _key_at(no_table, sub, tri[t]) >= 0:
                 red[t] = True
                 continue
             for perm in range(3):
                 x, y, z = (f0, f1, f2) if perm == 0 else (f1, f0, f2) if perm == 1 else (f2, f0, f1)
-                ky, kz = x * n_f + y, x * n_f + z
-                py = np.searchsorted(uniq, ky)
-                pz = np.searchsorted(uniq, kz)
-                if py < len(uniq) and uniq[py] == ky and pz < len(uniq) and uniq[pz] == kz:
-                    if _find(root, py) == _find(root, pz):
-                        red[t] = True
-                        break
+                py = _key_at(node_of, uniq, x * n_f + y)
+                pz = _key_at(node_of, uniq, x * n_f + z)
+                if py >= 0 and pz >= 0 and _find(root, py) == _find(root, pz):
+                    red[t] = True
+                    break
     n_tri = len(tri) - int(red.sum())
 
     # merged arrays, grouped by family (stable)
@@ -825,9 +889,8 @@ def _layer_constraints(
         kd = kinds[r]
         for t in range(lit_n[kd]):
             x, y = faces[r, lit_pos[kd, t, 0]], faces[r, lit_pos[kd, t, 1]]
-            key = min(x, y) * n_f + max(x, y)
-            k = np.searchsorted(pair_keys, key)
-            if k < n_p and pair_keys[k] == key and x != y:
+            k = _key_at(pair_of, pair_keys, min(x, y) * n_f + max(x, y))
+            if k >= 0 and x != y:
                 lit_var[r, t] = k
                 lit_sign[r, t] = 1 if x < y else -1
             else:
@@ -846,9 +909,8 @@ def _layer_constraints(
         if (assign[e] == 77 or assign[e] == 86) and ef[e, 0] >= 0 and ef[e, 1] >= 0:
             a, b = ef[e, 0], ef[e, 1]
             val = orient[a] * (1 if assign[e] == 86 else -1)
-            key = min(a, b) * n_f + max(a, b)
-            k = np.searchsorted(pair_keys, key)
-            if not (k < n_p and pair_keys[k] == key) and status == 0:
+            k = _key_at(pair_of, pair_keys, min(a, b) * n_f + max(a, b))
+            if k < 0 and status == 0:
                 status, bad_x, bad_y = 2, b, a
             unit_var[w], unit_edge[w] = k, e
             unit_value[w] = val * (1 if b < a else -1)

@@ -88,8 +88,21 @@ def spy(monkeypatch: pytest.MonkeyPatch) -> Spy:
     return out
 
 
-@pytest.mark.parametrize("category", ["crane", "twist_tessellation", "waterbomb", "fish"])
-def test_equals_numpy_on_the_simulators_calls(category: str, spy: Spy) -> None:
+@pytest.mark.parametrize(
+    ("category", "dense_keys"),
+    [
+        ("crane", None),
+        ("crane", 0),  # every key lookup by sorted search instead of direct tables
+        ("twist_tessellation", None),
+        ("waterbomb", None),
+        ("fish", None),
+    ],
+)
+def test_equals_numpy_on_the_simulators_calls(
+    category: str, dense_keys: int | None, spy: Spy, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    if dense_keys is not None:
+        monkeypatch.setattr(constraints, "DENSE_KEYS", dense_keys)
     from fold_env.tasks import get_instance, list_instances
 
     inst = get_instance(list_instances(category=category, split="train")[0])
@@ -103,8 +116,14 @@ def test_equals_numpy_on_the_simulators_calls(category: str, spy: Spy) -> None:
     assert spy.families == {0, 1, 2, 3} or category != "crane"
 
 
-def test_equals_numpy_on_the_fixture_checks(spy: Spy) -> None:
+@pytest.mark.parametrize("dense_keys", [None, 0])
+def test_equals_numpy_on_the_fixture_checks(
+    dense_keys: int | None, spy: Spy, monkeypatch: pytest.MonkeyPatch
+) -> None:
     from fold_env.sim.layers import solve_layers
+
+    if dense_keys is not None:
+        monkeypatch.setattr(constraints, "DENSE_KEYS", dense_keys)
 
     for path in sorted((FIXTURES / "flat-folder").glob("*.fold")):
         cp = canonicalize(load(path))[0]
