@@ -236,10 +236,14 @@ def main(argv: list[str] | None = None) -> int:
             "docs/design/compiled-kernels.md); the reflection stays numpy's @ for its exact "
             "bits. The 'full rebuild' column is the same step with the whole layer problem "
             "rebuilt (Level0Sim(incremental=False)), timed in alternating blocks of 10 runs "
-            "with the incremental one. Collapse and reverse folds still rebuild and solve the "
-            "layer problem in numpy (about half of a collapse is build_layer_problem). The "
-            "machine is a shared 2-core VM whose speed drifts by tens of percent within an "
-            "hour; 201 repeats per row average over some of that.",
+            "with the incremental one. Collapse and reverse folds rebuild and solve the layer "
+            "problem: its arrangement, constraint families and the solver's propagation are "
+            "kernels too (fold_env/sim/arrangement.py, constraints.py, layers.py); the rest "
+            "of a collapse is flat_geometry (numpy's @), the solver's search set-up and the "
+            "refold's bookkeeping. The line-mode reverse fold row includes splitting the "
+            "flap's faces (a new CP), two thirds of its time. The machine is a shared 2-core "
+            "VM whose speed drifts by tens of percent within an hour; 201 repeats per row "
+            "average over some of that.",
         )
     return 0
 
