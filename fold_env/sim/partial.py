@@ -17,8 +17,8 @@ The semantics and the reasons are in ``docs/ops.md`` ("Partial angles") and
    overlaps the flap, so it blocks a valley.
 2. *Exact 3-D crossing* for φ = θ and every 22.5° bin below it: every moving face against
    every stationary face (pairs inside M move rigidly, pairs outside M stay coplanar and
-   ordered), boxes first, then for the candidates (numpy, vectorized over pairs) the open
-   convex polygons are tested: each polygon that strictly straddles the other's plane
+   ordered), boxes first, then for the candidates (a compiled kernel, pair by pair) the
+   open convex polygons are tested: each polygon that strictly straddles the other's plane
    meets it in an open chord on the planes' common line; the relative interiors meet iff
    both polygons straddle and the two open chords overlap by more than
    :data:`OVERLAP_RTOL`. Faces that only touch — along the hinge, at a shared vertex, an
@@ -35,7 +35,7 @@ Tolerances are relative to the crease pattern's scale: :data:`PLANE_RTOL` (a cor
 close to a plane lies on it), :data:`OVERLAP_RTOL` (an overlap of chords up to that long
 is a touch).
 
-No torch, no env: numpy only.
+No torch, no env: numpy and the compiled kernels of :mod:`fold_env.sim.kernels`.
 """
 
 from __future__ import annotations
@@ -46,6 +46,7 @@ import numpy as np
 
 from ..cp.pattern import CreasePattern
 from .flat import padded_cycles
+from .kernels import helper, kernel
 from .state import FoldState, OpenFold, _layers_checked, _ro, lifted_poses, rotation3d
 
 __all__ = [
@@ -109,30 +110,6 @@ def faces_polygons3d(cp: CreasePattern, rot: np.ndarray, trans: np.ndarray) -> n
     return np.einsum("fij,fkj->fki", rot[:, :, :2], xy) + trans[:, None, :]
 
 
-def _chords(
-    poly: np.ndarray, n_other: np.ndarray, d_other: np.ndarray, line: np.ndarray, tol: float
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Per pair: does polygon ``poly[p]`` strictly straddle the plane ``n·x = d`` of the
-    other face, and the ends (parameters along ``line[p]``) of its open chord there."""
-    s = np.einsum("pkj,pj->pk", poly, n_other) - d_other[:, None]
-    s[np.abs(s) <= tol] = 0.0
-    straddle = (s.max(axis=1) > 0) & (s.min(axis=1) < 0)
-    nxt = np.roll(poly, -1, axis=1)
-    s1 = np.roll(s, -1, axis=1)
-    cross = (s > 0) & (s1 < 0) | (s < 0) & (s1 > 0)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        w = np.where(cross, s / (s - s1), np.nan)
-    pts = poly + w[..., None] * (nxt - poly)  # NaN where the side does not cross
-    t = np.einsum("pkj,pj->pk", pts, line)
-    t_on = np.einsum("pkj,pj->pk", poly, line)
-    t = np.where(s == 0, t_on, t)  # corners on the plane are chord ends too
-    t = np.where(cross | (s == 0), t, np.nan)
-    with np.errstate(all="ignore"):
-        lo = np.where(straddle, np.nanmin(np.where(straddle[:, None], t, 0.0), axis=1), 0.0)
-        hi = np.where(straddle, np.nanmax(np.where(straddle[:, None], t, 0.0), axis=1), 0.0)
-    return straddle, lo, hi
-
-
 def crossing_pairs(
     cp: CreasePattern,
     rot: np.ndarray,
@@ -144,33 +121,112 @@ def crossing_pairs(
     their relative interiors cross in 3-D (> ``OVERLAP_RTOL · scale`` means they do;
     0 for pairs whose boxes are apart, coplanar or parallel pairs, and pairs that touch).
 
-    Vectorized over pairs: a box filter, then the open-chord test of the module
-    docstring on the survivors."""
-    fa = np.asarray(fa, dtype=np.int64)
-    fb = np.asarray(fb, dtype=np.int64)
-    out = np.zeros(len(fa))
+    A box filter, then the open-chord test of the module docstring, pair by pair in a
+    compiled kernel (:func:`_crossing_depths`; its numpy version is the reference in
+    ``tests/sim/reference_partial.py``)."""
+    fa = np.ascontiguousarray(fa, dtype=np.int64)
+    fb = np.ascontiguousarray(fb, dtype=np.int64)
     if len(fa) == 0:
-        return out
-    tol = PLANE_RTOL * cp.scale
+        return np.zeros(0)
     poly = faces_polygons3d(cp, rot, trans)  # (F, K, 3)
-    lo, hi = poly.min(axis=1), poly.max(axis=1)
-    boxes = (np.minimum(hi[fa], hi[fb]) - np.maximum(lo[fa], lo[fb]) >= -tol).all(axis=1)
-    k = np.flatnonzero(boxes)
-    if len(k) == 0:
-        return out
-    a, b = fa[k], fb[k]
-    normals = rot[:, :, 2]  # unit normals (rotations keep length)
-    offsets = np.einsum("fj,fj->f", normals, trans)  # the paper origin lies on the face
-    na, nb = normals[a], normals[b]
-    line = np.cross(na, nb)
-    length = np.linalg.norm(line, axis=1)
-    ok = length > 1e-12  # parallel (or coplanar) planes: no crossing of interiors
-    line = line / np.where(ok, length, 1.0)[:, None]
-    sa, a_lo, a_hi = _chords(poly[a], nb, offsets[b], line, tol)
-    sb, b_lo, b_hi = _chords(poly[b], na, offsets[a], line, tol)
-    depth = np.minimum(a_hi, b_hi) - np.maximum(a_lo, b_lo)
-    out[k] = np.where(ok & sa & sb, np.maximum(depth, 0.0), 0.0)
+    return _crossing_depths(
+        np.ascontiguousarray(poly),
+        np.ascontiguousarray(rot[:, :, 2]),  # unit normals (rotations keep length)
+        np.ascontiguousarray(trans, dtype=np.float64),
+        fa,
+        fb,
+        PLANE_RTOL * cp.scale,
+    )
+
+
+@kernel
+def _crossing_depths(
+    poly: np.ndarray,
+    normals: np.ndarray,
+    trans: np.ndarray,
+    fa: np.ndarray,
+    fb: np.ndarray,
+    tol: float,
+) -> np.ndarray:
+    n_f, k_max = poly.shape[0], poly.shape[1]
+    lo = np.empty((n_f, 3))
+    hi = np.empty((n_f, 3))
+    offsets = np.empty(n_f)  # n·x = d of every face's plane (the paper origin lies on it)
+    for f in range(n_f):
+        for c in range(3):
+            lo[f, c] = hi[f, c] = poly[f, 0, c]
+            for k in range(1, k_max):
+                lo[f, c] = min(lo[f, c], poly[f, k, c])
+                hi[f, c] = max(hi[f, c], poly[f, k, c])
+        offsets[f] = normals[f, 0] * trans[f, 0] + normals[f, 1] * trans[f, 1]
+        offsets[f] += normals[f, 2] * trans[f, 2]
+    out = np.zeros(len(fa))
+    line = np.empty(3)
+    for p in range(len(fa)):
+        a, b = fa[p], fb[p]
+        apart = False
+        for c in range(3):
+            if min(hi[a, c], hi[b, c]) - max(lo[a, c], lo[b, c]) < -tol:
+                apart = True
+        if apart:
+            continue
+        # the planes' common line; parallel (or coplanar) planes: no crossing of interiors
+        line[0] = normals[a, 1] * normals[b, 2] - normals[a, 2] * normals[b, 1]
+        line[1] = normals[a, 2] * normals[b, 0] - normals[a, 0] * normals[b, 2]
+        line[2] = normals[a, 0] * normals[b, 1] - normals[a, 1] * normals[b, 0]
+        length = np.sqrt(line[0] * line[0] + line[1] * line[1] + line[2] * line[2])
+        if not length > 1e-12:
+            continue
+        for c in range(3):
+            line[c] = line[c] / length
+        ok_a, a_lo, a_hi = _chord(poly[a], normals[b], offsets[b], line, tol)
+        if not ok_a:
+            continue
+        ok_b, b_lo, b_hi = _chord(poly[b], normals[a], offsets[a], line, tol)
+        if ok_b:
+            out[p] = max(min(a_hi, b_hi) - max(a_lo, b_lo), 0.0)
     return out
+
+
+@helper
+def _chord(
+    poly: np.ndarray, n: np.ndarray, d: float, line: np.ndarray, tol: float
+) -> tuple[bool, float, float]:
+    """Does the polygon strictly straddle the plane n·x = d, and the ends (parameters along
+    ``line``) of its open chord there: its sides' crossings and its corners on the plane."""
+    k_max = poly.shape[0]
+    s = np.empty(k_max)
+    above = below = False
+    for k in range(k_max):
+        x = poly[k, 0] * n[0] + poly[k, 1] * n[1]
+        x += poly[k, 2] * n[2]
+        x -= d
+        if abs(x) <= tol:
+            x = 0.0
+        s[k] = x
+        above |= x > 0
+        below |= x < 0
+    if not (above and below):
+        return False, 0.0, 0.0
+    lo, hi = np.inf, -np.inf
+    for k in range(k_max):
+        s0, s1 = s[k], s[(k + 1) % k_max]
+        if s0 == 0.0:
+            t = poly[k, 0] * line[0] + poly[k, 1] * line[1]
+            t += poly[k, 2] * line[2]
+        elif (s0 > 0 and s1 < 0) or (s0 < 0 and s1 > 0):
+            w = s0 / (s0 - s1)
+            q = (k + 1) % k_max
+            px = poly[k, 0] + w * (poly[q, 0] - poly[k, 0])
+            py = poly[k, 1] + w * (poly[q, 1] - poly[k, 1])
+            pz = poly[k, 2] + w * (poly[q, 2] - poly[k, 2])
+            t = px * line[0] + py * line[1]
+            t += pz * line[2]
+        else:
+            continue
+        lo = min(lo, t)
+        hi = max(hi, t)
+    return True, lo, hi
 
 
 # ----------------------------------------------------------------------------- check

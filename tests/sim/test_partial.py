@@ -8,7 +8,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
-from hypothesis import assume, given
+from hypothesis import assume, event, given
 from hypothesis import strategies as st
 from reference_partial import crossing_length, reference_check
 from test_properties import cps, prop_settings
@@ -529,3 +529,20 @@ def test_crossing_check_matches_the_reference_on_random_rigid_motions(motion) ->
         if 1e-10 < max(want, depth[k]) < 1e-6:
             continue  # a near-touch: either answer is within tolerance
         assert (depth[k] > OVERLAP_RTOL) == (want > OVERLAP_RTOL), (m, s, depth[k], want)
+
+
+@prop_settings(80)
+@given(rigid_motions())
+def test_crossing_kernel_equals_numpy_bit_for_bit(motion) -> None:  # type: ignore[no-untyped-def]
+    """The compiled crossing test gives its numpy reference's depths, to the bit, for every
+    pair of random rigid motions (crossing, touching and apart pairs alike)."""
+    from reference_crossing import numpy_crossing_pairs
+
+    base, moving, point, axis, angle = motion
+    rot, trans = rigid_poses(base, moving, point, axis, angle)
+    fa = np.repeat(np.flatnonzero(moving), (~moving).sum())
+    fb = np.tile(np.flatnonzero(~moving), moving.sum())
+    got = crossing_pairs(base.cp, rot, trans, fa, fb)
+    ref = numpy_crossing_pairs(base.cp, rot, trans, fa, fb)
+    assert got.tobytes() == ref.tobytes()
+    event("crossing" if (ref > OVERLAP_RTOL * base.cp.scale).any() else "no crossing")
