@@ -42,6 +42,23 @@ def median_ms(fn, repeat: int) -> float:
     return statistics.median(times)
 
 
+def speed_probe_ms(repeat: int) -> float:
+    """A fixed workload of plain Python arithmetic and small numpy calls (the mix a step
+    spends its time on), timed like the rows: the VM's speed when the rows ran. Its speed
+    drifts by a factor of two or more between hours; runs compare by this figure."""
+    a = np.arange(64.0)
+
+    def work() -> float:
+        s = 0.0
+        for i in range(2000):
+            s += i * 0.5
+        for _ in range(50):
+            s += float(np.sort(a[::-1])[0] + (a * 2.0).sum())
+        return s
+
+    return median_ms(work, repeat)
+
+
 def grid_with_diagonals(n: int) -> CreasePattern:
     ts = np.linspace(0, 1, n + 1)
     segs = [((0, 0), (1, 0)), ((1, 0), (1, 1)), ((1, 1), (0, 1)), ((0, 1), (0, 0))]
@@ -104,6 +121,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--write", action="store_true", help="update docs/benchmarks.md")
     args = ap.parse_args(argv)
     sim = Level0Sim()
+    probe_before = speed_probe_ms(args.repeat)
     lines = [
         "### Step time per op (median ms, one core)",
         "",
@@ -217,6 +235,11 @@ def main(argv: list[str] | None = None) -> int:
             action = f"valley e{ex} left all 180"
         ms, ref = time_both(g, first.next_state, action, args.repeat)
         lines.append(f"| {n} | {g.n_faces} | {len(r.next_state.pairs)} | {ms:.3f} | {ref:.2f} |")
+    probe = (probe_before + speed_probe_ms(args.repeat)) / 2
+    lines += [
+        "",
+        f"Speed probe (fixed Python + numpy workload, mean of before and after): {probe:.3f} ms.",
+    ]
     text = "\n".join(lines)
     print(text)
     if args.write:
