@@ -5,8 +5,13 @@ arithmetic (a hundred small array calls). A kernel does the same test in one cal
 take and return plain arrays and hold no state. numba is imported and the kernel compiled
 (or loaded from numba's cache) on the first call (:func:`kernel`), so importing the
 simulator stays cheap; a few kernels have a thin wrapper that adapts their arguments.
-The numpy version each one replaced stays in the tests as its reference
-(``tests/sim/test_kernels.py``); ``docs/design/compiled-kernels.md`` says why numba.
+Functions that kernels share are marked :func:`helper` and compiled with them. This
+module holds the simple fold's kernels; the layer build's, the solver's and the 3-D
+check's live beside their numpy-facing code (:mod:`~fold_env.sim.arrangement`,
+:mod:`~fold_env.sim.constraints`, :mod:`~fold_env.sim.layers`,
+:mod:`~fold_env.sim.partial`). The numpy version each one replaced stays in the tests as
+its reference (``tests/sim/test_kernels.py`` and ``tests/sim/reference_*.py``);
+``docs/design/compiled-kernels.md`` says why numba.
 """
 
 from __future__ import annotations

@@ -633,8 +633,9 @@ def solve_layers(
 
 # ----------------------------------------------------------------------------- kernels
 # Propagation rounds compiled (numba, :mod:`fold_env.sim.kernels`): the numpy rounds they
-# replaced cost a dozen array calls each; ``tests/sim/test_layers.py`` keeps those as the
-# reference and compares states, results and conflicts.
+# replaced cost a dozen array calls each; ``tests/sim/reference_propagation.py`` keeps
+# those as the reference and ``test_propagation.py`` compares states, results and
+# conflicts.
 
 
 @helper

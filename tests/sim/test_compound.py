@@ -247,3 +247,45 @@ def test_token_flap_scope_is_still_unsupported(op: str) -> None:
     s0 = FoldState.initial(ref)
     r = Level0Sim().step(ref, s0, f"{op} e8 left flap -")
     assert not r.valid and r.reason is Reason.UNSUPPORTED and r.next_state is s0
+
+
+def numpy_edges_on_segment(state: FoldState, p, q) -> np.ndarray:  # type: ignore[no-untyped-def]
+    """The numpy version of ``compound.edges_on_segment`` (its reference)."""
+    cp = state.cp
+    tol = 1e-9 * cp.scale
+    p_, q_ = np.asarray(p, float), np.asarray(q, float)
+    v = q_ - p_
+    length = float(np.hypot(*v))
+    if length <= tol:
+        return np.zeros(0, dtype=np.int64)
+    u = v / length
+    nrm = np.array([-u[1], u[0]])
+    ends = cp.vertices_coords[cp.edges_vertices]  # (E, 2, 2)
+    off = np.abs((ends - p_) @ nrm)
+    along = (ends - p_) @ u
+    on = (
+        (off <= tol).all(axis=1) & (along >= -tol).all(axis=1) & (along <= length + tol).all(axis=1)
+    )
+    return np.flatnonzero(on & ~cp.edges_is_boundary)
+
+
+def test_edges_on_segment_equals_numpy() -> None:
+    """The kernel against its numpy version on the crane CP: every crease's own segment,
+    segments between random vertex pairs (many run along creases), a degenerate one and
+    random ones."""
+    from fold_env.sim.compound import edges_on_segment
+
+    cp = load(REFERENCE / "crane.fold")
+    state = FoldState.initial(cp)
+    xy = cp.vertices_coords
+    rng = np.random.default_rng(4)
+    segs = [(xy[u], xy[v]) for u, v in cp.edges_vertices]
+    segs += [(xy[u], xy[v]) for u, v in rng.integers(0, len(xy), size=(300, 2))]
+    segs += [((0.5, 0.5), (0.5, 0.5))]
+    segs += [tuple(rng.uniform(0, 1, size=(2, 2))) for _ in range(50)]
+    found = 0
+    for p, q in segs:
+        got, ref = edges_on_segment(state, p, q), numpy_edges_on_segment(state, p, q)
+        assert np.array_equal(got, ref)
+        found += len(ref)
+    assert found > len(cp.edges_vertices)  # most segments lie on creases
