@@ -41,10 +41,8 @@ import numpy as np
 from ...sim.program import LineStep as S
 from ..types import Category, Param, Setting
 from ._bases import BIRD_BASE, R2, T16
+from .long_tail_bird import Q_REF, _exact, _flap
 
-Point = tuple[float, float]
-
-Q_REF = float(np.sqrt(2 + np.sqrt(2)) / 4)  # ≈ 0.46194, the crane's neck
 HOOK_ANGLE = np.deg2rad(30.0)  # the hooks' fold line, off the paper vertical (inwards)
 
 # The front wing (petal, paper tip (0, 0)): its hinge centre and unit vectors along its
@@ -53,14 +51,6 @@ HOOK_ANGLE = np.deg2rad(30.0)  # the hooks' fold line, off the paper vertical (i
 _SW = np.array([R2 / 4, R2 / 4])
 _SPINE = np.array([-1.0, -1.0]) / R2
 _HINGE = np.array([-1.0, 1.0]) / R2
-
-
-def _exact(p: np.ndarray) -> Point:
-    return (float(np.round(p[0], 15)), float(np.round(p[1], 15)))
-
-
-def _flap(op: str, through: tuple[Point, Point], at: Point, note: str) -> S:
-    return S(op, through, moving=at, scope="flap", flap=at, note=note)
 
 
 def program(p: Setting) -> list[S]:
