@@ -93,8 +93,6 @@ __all__ = [
     "build_layer_problem",
     "constraint_tables",
     "csr_gather",
-    "csr_index",
-    "join_on",
     "valid_patterns",
 ]
 
@@ -246,61 +244,6 @@ def csr_gather(
     return data[idx], owner
 
 
-def csr_index(offsets: np.ndarray, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Positions ``offsets[r]:offsets[r+1]`` for every r in rows, concatenated, and the
-    position in ``rows`` each one came from."""
-    rows = np.asarray(rows, dtype=np.int64)
-    starts = offsets[rows]
-    lens = offsets[rows + 1] - starts
-    total = int(lens.sum())
-    if total == 0:
-        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
-    owner = np.repeat(np.arange(len(rows)), lens)
-    first = np.cumsum(lens) - lens
-    return starts[owner] + (np.arange(total) - first[owner]), owner
-
-
-def join_on(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """All index pairs ``(i, j)`` with ``a[i] == b[j]`` (an equi-join of two key arrays)."""
-    order = np.argsort(b, kind="stable")
-    sb = b[order]
-    lo = np.searchsorted(sb, a, side="left")
-    hi = np.searchsorted(sb, a, side="right")
-    lens = hi - lo
-    total = int(lens.sum())
-    if total == 0:
-        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
-    i = np.repeat(np.arange(len(a)), lens)
-    first = np.cumsum(lens) - lens
-    j = order[lo[i] + (np.arange(total) - first[i])]
-    return i, j
-
-
-def _unique(a: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``np.unique(a, return_index=True, return_inverse=True)`` of a 1-D integer array,
-    without its fixed overhead (which dominates on the small arrays of one fold): the
-    sorted unique values, the index of each one's first occurrence and the inverse."""
-    a = np.asarray(a)
-    n = len(a)
-    order = np.argsort(a, kind="stable")
-    srt = a[order]
-    flag = np.empty(n, dtype=bool)
-    if n:
-        flag[0] = True
-        np.not_equal(srt[1:], srt[:-1], out=flag[1:])
-    inverse = np.empty(n, dtype=np.intp)
-    inverse[order] = np.cumsum(flag) - 1
-    return srt[flag], order[flag], inverse
-
-
-def _stack(cols: list[np.ndarray]) -> np.ndarray:
-    """``np.stack(cols, axis=1)`` of equal-length 1-D arrays, with less overhead."""
-    out = np.empty((len(cols[0]), len(cols)), dtype=np.result_type(*cols))
-    for t, c in enumerate(cols):
-        out[:, t] = c
-    return out
-
-
 def _components(n: int, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Connected components of the undirected graph on ``n`` nodes with edges ``a[k]-b[k]``:
     every node is labelled by the smallest node of its component.
@@ -440,7 +383,7 @@ def build_layer_problem(
     pattern's size, or twice the fold's closure error if that is larger).
 
     ``reduce_transitivity`` drops (as Flat-Folder does) the transitivity triples that the
-    taco constraints already keep acyclic (see :func:`_redundant_triples`); the solution
+    taco constraints already keep acyclic (the kernel's transitivity pass); the solution
     set is unchanged, only propagation has fewer, weaker constraints to look at.
     """
     t0 = time.perf_counter()
@@ -677,30 +620,23 @@ def _layer_constraints(
         fa[x], fb[x] = ef[e_[x], 0], ef[e_[x], 1]
         taco[x] = side[r, 0] == side[r, 1]
 
-    # edge x edge on a common segment: the first incidence pair of each edge pair
+    # edge x edge on a common segment: the first incidence pair of each edge pair. The
+    # incidences come sorted by (segment, edge), so one segment's are a run in which the
+    # edges ascend: the pairs e_[i] < e_[j] of a run are those with j after i.
+    run_end = np.empty(n_i, dtype=np.int64)
+    for x in range(n_i - 1, -1, -1):
+        run_end[x] = run_end[x + 1] if x + 1 < n_i and s_[x + 1] == s_[x] else x + 1
     n_pp = 0
-    g = 0
-    while g < n_i:
-        h = g
-        while h < n_i and s_[h] == s_[g]:
-            h += 1
-        n_pp += (h - g) * (h - g)
-        g = h
+    for i in range(n_i):
+        n_pp += run_end[i] - i - 1
     pi = np.empty(n_pp, dtype=np.int64)
     pj = np.empty(n_pp, dtype=np.int64)
     pk = np.empty(n_pp, dtype=np.int64)
     n_pp = 0
-    g = 0
-    while g < n_i:
-        h = g
-        while h < n_i and s_[h] == s_[g]:
-            h += 1
-        for i in range(g, h):
-            for j in range(g, h):
-                if e_[i] < e_[j]:
-                    pi[n_pp], pj[n_pp], pk[n_pp] = i, j, e_[i] * n_e + e_[j]
-                    n_pp += 1
-        g = h
+    for i in range(n_i):
+        for j in range(i + 1, run_end[i]):
+            pi[n_pp], pj[n_pp], pk[n_pp] = i, j, e_[i] * n_e + e_[j]
+            n_pp += 1
     first = _first_per_key(pk[:n_pp])
     ii = pi[first]
     jj = pj[first]

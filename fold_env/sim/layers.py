@@ -732,8 +732,6 @@ def _propagate(
             if f < 0:
                 first_of[v] = k
             elif eval_[f] != eval_[k]:
-                for kk in range(m):
-                    first_of[ev[kk]] = -1
                 return out[:n_out].copy(), 2, np.array([ec[k], ec[f]]), v
         uv = np.unique(ev)
         uval = np.empty(len(uv), dtype=np.int8)

@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 from reference_arrangement import build_arrangement
+from reference_numpy_helpers import _stack, _unique, join_on
 
 from fold_env.cp.pattern import CreasePattern
 from fold_env.sim.constraints import (
@@ -26,10 +27,7 @@ from fold_env.sim.constraints import (
     TRANSITIVITY,
     LayerProblem,
     _components,
-    _stack,
-    _unique,
     csr_gather,
-    join_on,
 )
 from fold_env.sim.flat import FlatGeometry
 

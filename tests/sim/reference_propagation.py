@@ -8,8 +8,8 @@ unchanged, as a subclass that puts it back.
 from __future__ import annotations
 
 import numpy as np
+from reference_numpy_helpers import csr_index
 
-from fold_env.sim.constraints import csr_index
 from fold_env.sim.layers import LayerSolver, _ConflictError
 
 
