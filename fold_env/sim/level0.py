@@ -47,6 +47,7 @@ from .linefold import (
     flap_region,
     fold_along_line,
     line_through,
+    select_moving,
     side_of_faces,
 )
 from .partial import check_open_fold, open_fold_state
@@ -166,19 +167,12 @@ class Level0Sim:
         slot says): ``(outcome, n, d, moving_side, towards)``, or ``(reason,
         attribution)``. A reverse fold's outcome state already counts the step."""
         e = int(act.edge)  # type: ignore[arg-type]
-        outline, edges_vertices, edges_faces = _edge_lists(cp)
+        outline, _, edges_faces = _edge_lists(cp)
         if outline[e]:
             return Reason.EDGE_NOT_CREASE, Attribution(
                 edges=(e,), message="the seed edge is the paper's outline"
             )
-        u, v = edges_vertices[e]
-        vf = state.vertices_folded
-        n, d = line_through(vf[u].tolist(), vf[v].tolist())  # plain floats: cheaper to read
-        # The side is the CP's: the paper left (or right) of u -> v moves; it lies on
-        # whichever side of L its face is now.
-        seed = edges_faces[e][0 if act.side is Side.LEFT else 1]
-        sides = side_of_faces(state, n, d)
-        moving_side = int(sides[0][seed])
+        n, d, seed, sides, moving_side = _seed_line(cp, state, act)
         viewer = -1 if state.flipped else 1
         scope = "flap" if act.scope is Scope.FLAP else "all"
         if act.op in _REVERSE:
@@ -298,7 +292,11 @@ class Level0Sim:
             if of.base_checked:
                 _mark_layers_checked(nxt)
             return self._valid(state, nxt, None, t0)
-        if act.op in (Op.VALLEY, Op.MOUNTAIN) and self._on_open_line(cp, base, act, of):
+        if (
+            act.op in (Op.VALLEY, Op.MOUNTAIN)
+            and self._on_open_line(cp, base, act, of)
+            and _moves_as_open_fold(cp, base, act, of)
+        ):
             fold = self._line_fold(cp, base, replace(act, angle=180.0))
             if not (isinstance(fold, tuple) and isinstance(fold[0], Reason)):
                 out, n, d, moving_side, towards = fold  # type: ignore[misc]
@@ -583,6 +581,50 @@ def _edge_lists(cp: CreasePattern) -> tuple[list[bool], list[list[int]], list[li
         got = (outline, cp.edges_vertices.tolist(), cp.edges_faces.tolist())
         _EDGE_LISTS[cp] = got
     return got
+
+
+def _seed_line(
+    cp: CreasePattern, state: FoldState, act: FoldAction
+) -> tuple[np.ndarray, float, int, tuple[np.ndarray, np.ndarray], int]:
+    """The fold line of a token line action and where its paper is: ``(n, d, seed face,
+    side_of_faces of the line, the seed's side)``. L runs through the folded image of
+    the seed edge u -> v; the side is the CP's (the paper left or right of u -> v moves,
+    on whichever side of L its face lies now)."""
+    _, edges_vertices, edges_faces = _edge_lists(cp)
+    e = int(act.edge)  # type: ignore[arg-type]
+    u, v = edges_vertices[e]
+    vf = state.vertices_folded
+    n, d = line_through(vf[u].tolist(), vf[v].tolist())  # plain floats: cheaper to read
+    seed = edges_faces[e][0 if act.side is Side.LEFT else 1]
+    sides = side_of_faces(state, n, d)
+    return n, d, seed, sides, int(sides[0][seed])
+
+
+def _moves_as_open_fold(cp: CreasePattern, base: FoldState, act: FoldAction, of: OpenFold) -> bool:
+    """Whether the flat fold of a valley / mountain ``act`` on ``base`` (the open fold's
+    flat state) would swing the open fold's paper the same way, judged from its moving
+    set alone (:func:`~fold_env.sim.linefold.select_moving`, the fold's own first steps).
+    It is necessary for the action to continue the open fold, and most probes of a 3-D
+    state fail it, so they are answered ``not_flat`` without folding the base."""
+    outline, _, _ = _edge_lists(cp)
+    if outline[int(act.edge)]:  # type: ignore[arg-type]
+        return False
+    viewer = -1 if base.flipped else 1
+    towards = viewer if act.op is Op.VALLEY else -viewer
+    if towards != of.towards:
+        return False
+    n, d, seed, sides, moving_side = _seed_line(cp, base, act)
+    got = select_moving(
+        base,
+        n,
+        d,
+        moving_side=moving_side,
+        scope="flap" if act.scope is Scope.FLAP else "all",
+        seed_face=seed,
+        towards=towards,
+        sides=sides,
+    )
+    return not isinstance(got, LineFoldOutcome) and np.array_equal(got[0], of.moving)
 
 
 def _paper_face_at(cp: CreasePattern, point: np.ndarray) -> int | None:
