@@ -24,11 +24,13 @@ import numpy as np
 
 __all__ = [
     "compiled",
+    "faces_in_the_way",
     "fold_finish",
     "helper",
     "hinges_clear",
     "kernel",
     "lines_cut_faces",
+    "moving_parts",
     "new_overlaps",
     "place_vertices",
     "side_of_faces",
@@ -408,3 +410,129 @@ def hinges_clear(
         np.ascontiguousarray(side, dtype=np.int8),
         float(touch),
     )
+
+
+# ------------------------------------------------------------- a flap's "paper in the way"
+@kernel
+def moving_parts(
+    vf: np.ndarray,
+    fv_t: np.ndarray,
+    n_corners: np.ndarray,
+    side: np.ndarray,
+    nx: float,
+    ny: float,
+    d: float,
+    keep: int,
+    tol: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every face's part on side ``keep`` (+1 / −1) of the line n·x = d, as corner rows
+    ``(px, py)`` of ``(F, 2K)`` and a corner count per face (0: no part with area there).
+
+    A face on that side (``side``) is its whole cycle, one on the other side has none, a
+    crossed one is clipped by one Sutherland-Hodgman pass: corners within ``tol`` of the
+    line count as on it, a clip with fewer than three corners is no part."""
+    k_max, n_f = fv_t.shape
+    px = np.zeros((n_f, 2 * k_max))
+    py = np.zeros((n_f, 2 * k_max))
+    cnt = np.zeros(n_f, dtype=np.int64)
+    s = np.empty(k_max)
+    for f in range(n_f):
+        if side[f] == -keep:
+            continue
+        k = n_corners[f]
+        if side[f] == keep:
+            for a in range(k):
+                v = fv_t[a, f]
+                px[f, a] = vf[v, 0]
+                py[f, a] = vf[v, 1]
+            cnt[f] = k
+            continue
+        inside = False
+        for a in range(k):
+            v = fv_t[a, f]
+            x = vf[v, 0] * nx + vf[v, 1] * ny
+            x = keep * (x - d)
+            s[a] = 0.0 if abs(x) <= tol else x
+            inside = inside or s[a] > 0
+        if not inside:
+            continue
+        m = 0
+        for a in range(k):
+            b = (a + 1) % k
+            va, vb = fv_t[a, f], fv_t[b, f]
+            if s[a] >= 0:
+                px[f, m] = vf[va, 0]
+                py[f, m] = vf[va, 1]
+                m += 1
+            if s[a] * s[b] < 0:
+                t = s[a] / (s[a] - s[b])
+                px[f, m] = vf[va, 0] + t * (vf[vb, 0] - vf[va, 0])
+                py[f, m] = vf[va, 1] + t * (vf[vb, 1] - vf[va, 1])
+                m += 1
+        if m >= 3:
+            cnt[f] = m
+    return px, py, cnt
+
+
+@helper
+def sat_depth(px: np.ndarray, py: np.ndarray, cnt: np.ndarray, a: int, b: int) -> float:
+    """How deep polygons ``a`` and ``b`` (rows of :func:`moving_parts`) overlap: the least
+    overlap of their projections on every side normal of both (<= 0: apart or touching);
+    the separating-axis test of :func:`~fold_env.sim.linefold.convex_overlap`."""
+    best = np.inf
+    for which in range(2):
+        p = a if which == 0 else b
+        k = cnt[p]
+        for e in range(k):
+            f = (e + 1) % k
+            ex = px[p, f] - px[p, e]
+            ey = py[p, f] - py[p, e]
+            length = np.hypot(ex, ey)
+            if not length > 0:
+                continue
+            ax = -ey / length
+            ay = ex / length
+            lo_a = hi_a = px[a, 0] * ax + py[a, 0] * ay
+            for j in range(1, cnt[a]):
+                x = px[a, j] * ax + py[a, j] * ay
+                lo_a = min(lo_a, x)
+                hi_a = max(hi_a, x)
+            lo_b = hi_b = px[b, 0] * ax + py[b, 0] * ay
+            for j in range(1, cnt[b]):
+                x = px[b, j] * ax + py[b, j] * ay
+                lo_b = min(lo_b, x)
+                hi_b = max(hi_b, x)
+            best = min(best, min(hi_a, hi_b) - max(lo_a, lo_b))
+    return best
+
+
+@kernel
+def faces_in_the_way(
+    cand: np.ndarray,
+    flap: np.ndarray,
+    pi: np.ndarray,
+    pj: np.ndarray,
+    px: np.ndarray,
+    py: np.ndarray,
+    cnt: np.ndarray,
+    tol: float,
+) -> np.ndarray:
+    """Per candidate face g: whether its part (:func:`moving_parts`) overlaps by more than
+    ``tol`` the part of some face of ``flap`` that it is paired with (``(pi, pj)``: the
+    state's overlapping pairs)."""
+    out = np.zeros(len(cand), dtype=np.bool_)
+    for c in range(len(cand)):
+        g = cand[c]
+        if cnt[g] == 0:
+            continue
+        for k in range(len(pi)):
+            if pi[k] == g:
+                f = pj[k]
+            elif pj[k] == g:
+                f = pi[k]
+            else:
+                continue
+            if flap[f] and cnt[f] > 0 and sat_depth(px, py, cnt, g, f) > tol:
+                out[c] = True
+                break
+    return out

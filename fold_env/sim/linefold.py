@@ -43,7 +43,14 @@ from .constraints import (
     constraint_tables,
 )
 from .flat import FlatGeometry, padded_cycles
-from .kernels import fold_finish, hinges_clear, lines_cut_faces, new_overlaps
+from .kernels import (
+    faces_in_the_way,
+    fold_finish,
+    hinges_clear,
+    lines_cut_faces,
+    moving_parts,
+    new_overlaps,
+)
 from .kernels import side_of_faces as kernel_side_of_faces
 from .reasons import Attribution, Reason
 from .state import (
@@ -572,70 +579,38 @@ def _flap_region(
         return flap
     i, j = state.pairs[:, 0], state.pairs[:, 1]
     above = state.above.astype(int)
-    parts = _MovingParts(state, n, d, moving_side, side)
+    parts = None  # every face's part on the moving side, computed on first need
     while True:
         # j is in the way of moving i when it lies on i's swing side (above i for +z).
-        cand = np.concatenate(
-            [
-                j[flap[i] & ~flap[j] & allowed[j] & (above == -towards)],
-                i[flap[j] & ~flap[i] & allowed[i] & (above == towards)],
-            ]
+        cand = np.unique(
+            np.concatenate(
+                [
+                    j[flap[i] & ~flap[j] & allowed[j] & (above == -towards)],
+                    i[flap[j] & ~flap[i] & allowed[i] & (above == towards)],
+                ]
+            )
         )
-        new = [int(g) for g in np.unique(cand) if _overlaps_flap(parts, g, flap, state, i, j)]
-        if not new:
+        if not len(cand):
             return flap
-        for g in new:
+        if parts is None:
+            parts = moving_parts(
+                state.vertices_folded,
+                geo.fv_t,
+                geo.n_corners,
+                side,
+                float(n[0]),
+                float(n[1]),
+                float(d),
+                int(moving_side),
+                ON_LINE_RTOL * cp.scale,
+            )
+        # g must move too if its moving-side part overlaps a flap face's it is paired with
+        hit = faces_in_the_way(cand, flap, i, j, *parts, _TOUCH * cp.scale)
+        if not np.count_nonzero(hit):
+            return flap
+        for g in cand[hit].tolist():
             if not flap[g]:  # g is allowed: its whole component joins
                 flap |= comp == comp[g]
-
-
-class _MovingParts:
-    """Folded polygon (corner array) of each face's part on the moving side (None if it
-    has none), computed on first use: the "paper in the way" closure looks at a few
-    faces only."""
-
-    def __init__(
-        self, state: FoldState, n: np.ndarray, d: float, moving_side: int, side: np.ndarray
-    ) -> None:
-        self.state, self.n, self.d, self.moving_side, self.side = state, n, d, moving_side, side
-        self.tol = ON_LINE_RTOL * state.cp.scale
-        self.got: dict[int, np.ndarray | None] = {}
-
-    def __getitem__(self, f: int) -> np.ndarray | None:
-        if f in self.got:
-            return self.got[f]
-        side_f = self.side[f]
-        if side_f == -self.moving_side:
-            part = None
-        else:
-            poly = self.state.vertices_folded[list(self.state.cp.faces_vertices[f])]
-            part = (
-                poly
-                if side_f == self.moving_side
-                else clip_half_plane(poly, self.n, self.d, self.moving_side, self.tol)
-            )
-        self.got[f] = part
-        return part
-
-
-def clip_half_plane(
-    poly: np.ndarray, n: np.ndarray, d: float, keep: int, tol: float = 0.0
-) -> np.ndarray | None:
-    """The part of a convex polygon (corner array) with ``keep * (n·x - d) >= 0`` (None if
-    it has no area there). One Sutherland-Hodgman pass: a convex polygon stays convex."""
-    s = keep * (poly @ np.asarray(n, dtype=float) - d)
-    s[np.abs(s) <= tol] = 0.0
-    if (s <= 0).all():
-        return None
-    out = []
-    k = len(poly)
-    for a in range(k):
-        b = (a + 1) % k
-        if s[a] >= 0:
-            out.append(poly[a])
-        if s[a] * s[b] < 0:
-            out.append(poly[a] + (s[a] / (s[a] - s[b])) * (poly[b] - poly[a]))
-    return np.asarray(out) if len(out) >= 3 else None
 
 
 def convex_overlap(p: np.ndarray, q: np.ndarray) -> float:
@@ -657,25 +632,6 @@ def convex_overlap(p: np.ndarray, q: np.ndarray) -> float:
         if len(ov):
             best = min(best, float(ov.min()))
     return best
-
-
-def _overlaps_flap(
-    parts: _MovingParts | list[np.ndarray | None],
-    g: int,
-    flap: np.ndarray,
-    state: FoldState,
-    i: np.ndarray,
-    j: np.ndarray,
-) -> bool:
-    part = parts[g]
-    if part is None:
-        return False
-    tol = _TOUCH * state.cp.scale
-    partners = np.concatenate([j[(i == g) & flap[j]], i[(j == g) & flap[i]]])
-    return any(
-        (other := parts[f]) is not None and convex_overlap(part, other) > tol
-        for f in partners.tolist()
-    )
 
 
 # ----------------------------------------------------------------------------- incremental
@@ -703,7 +659,7 @@ class _CPGeometry:
     faces overlap iff no side normal separates them); ``interior``: edges that join two
     faces and are not the outline; ``ev0``, ``ev1``: the edges' ends (contiguous);
     ``ef0``, ``ef1``: their left and right faces (0 where none); ``both``: edges with two
-    faces.
+    faces; ``n_corners``: each face's number of corners (its cycle's length in ``fv_t``).
     """
 
     fv_t: np.ndarray
@@ -718,6 +674,7 @@ class _CPGeometry:
     ef0: np.ndarray
     ef1: np.ndarray
     both: np.ndarray
+    n_corners: np.ndarray
 
 
 _CP_GEOMETRY: weakref.WeakKeyDictionary[CreasePattern, _CPGeometry] = weakref.WeakKeyDictionary()
@@ -753,7 +710,8 @@ def _cp_geometry(cp: CreasePattern) -> _CPGeometry:
     ev1 = np.ascontiguousarray(cp.edges_vertices[:, 1])
     ef0, ef1 = np.maximum(ef[:, 0], 0), np.maximum(ef[:, 1], 0)
     both = (ef >= 0).all(axis=1)
-    arrays = (fv_t, e0, e1, nx, ny, interior, ev0, ev1, ef0, ef1, both)
+    n_corners = np.array([len(f) for f in cp.faces_vertices], dtype=np.int64)
+    arrays = (fv_t, e0, e1, nx, ny, interior, ev0, ev1, ef0, ef1, both, n_corners)
     for arr in arrays:
         arr.setflags(write=False)
     got = _CP_GEOMETRY[cp] = _CPGeometry(*arrays[:5], convex, *arrays[5:])
