@@ -79,6 +79,8 @@ import numpy as np
 from ..cp.checks import DEFAULT_KAWASAKI_TOL_DEG, single_vertex_flat_foldable
 from ..cp.pattern import CreasePattern
 from .actions import Op, Side
+from .completion_dfs import run_compiled
+from .completion_dfs import supports as supports_compiled
 from .compound import refold
 from .linefold import LineFoldOutcome
 from .reasons import Attribution, Reason
@@ -102,6 +104,11 @@ COMPOUND_OPS: tuple[Op, ...] = (Op.COLLAPSE, Op.SQUASH, Op.PETAL, Op.RABBIT_EAR,
 PRECREASED_ONLY_OPS = frozenset({Op.COLLAPSE, Op.PETAL, Op.SINK})
 
 _TOL = float(np.radians(DEFAULT_KAWASAKI_TOL_DEG))
+
+#: Run the branch and bound as the compiled kernel (:mod:`fold_env.sim.completion_dfs`)
+#: where it applies; False runs ``_Search._dfs``, the pure-Python recursion, everywhere
+#: (the reference the tests compare the kernel with).
+COMPILED_SEARCH = True
 
 
 @dataclass(frozen=True)
@@ -566,6 +573,9 @@ class _Search:
 
     # -------------------------------------------------------------- search
     def run(self) -> None:
+        if COMPILED_SEARCH and supports_compiled(self):
+            run_compiled(self)  # the same walk as _dfs below, compiled
+            return
         cp = self.state.cp
         seed = self.seed
         rest = sum(self.neg) - self.neg[seed]
@@ -668,6 +678,11 @@ class _Search:
         alpha = np.asarray(self.alpha, dtype=float).copy()
         for e, x in assign.items():
             alpha[e] = x
+        self._leaf_alpha(alpha, dc, dn)
+
+    def _leaf_alpha(self, alpha: np.ndarray, dc: int, dn: int) -> None:
+        """A complete assignment within the bound (``alpha``: every edge's new value):
+        the op's signature, then the refold; a valid one is the new best."""
         change = _change(self.state, alpha, self.op)
         if change is None or not SIGNATURES[self.op](change):
             return
