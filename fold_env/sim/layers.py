@@ -243,7 +243,8 @@ class LayerSolver:
         p = self.problem
         cons: set[int] = set(conflict.constraints)
         units: set[int] = set()
-        stack = [int(v) for c in conflict.constraints for v in p.lit_var[c] if v < self.n_vars]
+        lv = p.lit_var[np.asarray(list(conflict.constraints), dtype=np.int64)].ravel()
+        stack = lv[lv < self.n_vars].tolist()  # row by row, as a loop over them would
         if conflict.var >= 0:
             stack.append(conflict.var)
         seen: set[int] = set()
@@ -262,9 +263,10 @@ class LayerSolver:
             elif r <= -2:
                 units.add(-2 - r)
         faces = set(p.pairs[sorted(seen)].ravel().tolist()) if seen else set()
-        for c in cons:
-            faces.update(int(f) for f in p.faces[c] if f >= 0)
-        edges = {int(e) for c in cons for e in p.source_edges[c] if e >= 0}
+        rows = np.asarray(sorted(cons), dtype=np.int64)
+        fc, ec = p.faces[rows].ravel(), p.source_edges[rows].ravel()
+        faces.update(fc[fc >= 0].tolist())
+        edges = set(ec[ec >= 0].tolist())
         edges.update(int(p.unit_edge[u]) for u in units)
         return sorted(faces), sorted(edges), sorted(cons)
 
