@@ -244,32 +244,6 @@ def csr_gather(
     return data[idx], owner
 
 
-def _components(n: int, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Connected components of the undirected graph on ``n`` nodes with edges ``a[k]-b[k]``:
-    every node is labelled by the smallest node of its component.
-
-    Hook-and-shortcut in numpy (every label points to a smaller or equal node of the same
-    component; the loop ends when both ends of every edge share a label and every label is
-    its own label, so each component has one label, necessarily its smallest node). Much
-    cheaper than a sparse matrix plus ``csgraph`` on the small graphs seen here.
-    """
-    lab = np.arange(n)
-    if len(a) == 0:
-        return lab
-    while True:
-        la, lb = lab[a], lab[b]
-        if np.array_equal(la, lb):
-            return lab
-        m = np.minimum(la, lb)
-        np.minimum.at(lab, la, m)
-        np.minimum.at(lab, lb, m)
-        while True:
-            nxt = lab[lab]
-            if np.array_equal(nxt, lab):
-                break
-            lab = nxt
-
-
 # ----------------------------------------------------------------------------- problem
 #: Assignments whose creases are folded by 180 degrees.
 FOLDED = ("M", "V", "U")

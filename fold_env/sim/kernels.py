@@ -24,6 +24,7 @@ import numpy as np
 
 __all__ = [
     "compiled",
+    "components",
     "faces_in_the_way",
     "fold_finish",
     "helper",
@@ -536,3 +537,26 @@ def faces_in_the_way(
                 out[c] = True
                 break
     return out
+
+
+@kernel
+def components(n: int, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Connected components of the undirected graph on ``n`` nodes with edges
+    ``a[k]-b[k]``: every node labelled by the smallest node of its component (union-find,
+    each root the smallest node of its set)."""
+    parent = np.arange(n)
+    for k in range(len(a)):
+        x, y = a[k], b[k]
+        while parent[x] != x:
+            parent[x] = parent[parent[x]]
+            x = parent[x]
+        while parent[y] != y:
+            parent[y] = parent[parent[y]]
+            y = parent[y]
+        if x < y:
+            parent[y] = x
+        elif y < x:
+            parent[x] = y
+    for v in range(n):  # a parent is never larger than its child: one pass resolves
+        parent[v] = parent[parent[v]]
+    return parent

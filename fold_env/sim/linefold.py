@@ -39,11 +39,11 @@ from .constraints import (
     TACO_TACO,
     TACO_TORTILLA,
     TORTILLA_TORTILLA,
-    _components,
     constraint_tables,
 )
 from .flat import FlatGeometry, padded_cycles
 from .kernels import (
+    components,
     faces_in_the_way,
     fold_finish,
     hinges_clear,
@@ -565,7 +565,7 @@ def _flap_region(
     link = geo.both & reach
     link &= allowed.take(geo.ef0)
     link &= allowed.take(geo.ef1)
-    comp = _components(cp.n_faces, geo.ef0[link], geo.ef1[link])
+    comp = components(cp.n_faces, geo.ef0[link], geo.ef1[link])
 
     flap = np.zeros(cp.n_faces, dtype=bool)
     if allowed[seed]:

@@ -10,14 +10,13 @@ about 1 ms) rather than arithmetic, which is why the simulator now runs compiled
 from __future__ import annotations
 
 import numpy as np
-from reference_numpy_helpers import _stack, _unique, join_on
+from reference_numpy_helpers import _components, _stack, _unique, join_on
 from scipy.spatial import cKDTree
 
 from fold_env.cp.embedding import rotation_system
 from fold_env.cp.planarize import candidate_pairs as _candidate_pairs
 from fold_env.sim.arrangement import Arrangement
 from fold_env.sim.arrangement import padded_faces as _padded_faces
-from fold_env.sim.constraints import _components
 
 
 def _cluster(points: np.ndarray, eps: float) -> tuple[np.ndarray, np.ndarray]:

@@ -8,11 +8,11 @@ This is the code the simulator ran until December 2026, unchanged but for the na
 from __future__ import annotations
 
 import numpy as np
+from reference_numpy_helpers import _components
 
 from fold_env.sim.linefold import (
     _TOUCH,
     ON_LINE_RTOL,
-    _components,
     _cp_geometry,
     convex_overlap,
 )

@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 from reference_arrangement import build_arrangement
-from reference_numpy_helpers import _stack, _unique, join_on
+from reference_numpy_helpers import _components, _stack, _unique, join_on
 
 from fold_env.cp.pattern import CreasePattern
 from fold_env.sim.constraints import (
@@ -26,7 +26,6 @@ from fold_env.sim.constraints import (
     TORTILLA_TORTILLA,
     TRANSITIVITY,
     LayerProblem,
-    _components,
     csr_gather,
 )
 from fold_env.sim.flat import FlatGeometry

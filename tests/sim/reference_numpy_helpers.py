@@ -60,3 +60,29 @@ def _stack(cols: list[np.ndarray]) -> np.ndarray:
     for t, c in enumerate(cols):
         out[:, t] = c
     return out
+
+
+def _components(n: int, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Connected components of the undirected graph on ``n`` nodes with edges ``a[k]-b[k]``:
+    every node is labelled by the smallest node of its component.
+
+    Hook-and-shortcut in numpy (every label points to a smaller or equal node of the same
+    component; the loop ends when both ends of every edge share a label and every label is
+    its own label, so each component has one label, necessarily its smallest node). Much
+    cheaper than a sparse matrix plus ``csgraph`` on the small graphs seen here.
+    """
+    lab = np.arange(n)
+    if len(a) == 0:
+        return lab
+    while True:
+        la, lb = lab[a], lab[b]
+        if np.array_equal(la, lb):
+            return lab
+        m = np.minimum(la, lb)
+        np.minimum.at(lab, la, m)
+        np.minimum.at(lab, lb, m)
+        while True:
+            nxt = lab[lab]
+            if np.array_equal(nxt, lab):
+                break
+            lab = nxt

@@ -11,24 +11,28 @@ from scipy.sparse.csgraph import connected_components
 
 from fold_env.cp import canonicalize, load
 from fold_env.cp.planarize import candidate_pairs
-from fold_env.sim import constraints as cons
+from fold_env.sim.kernels import components
 from fold_env.sim.level0 import Level0Sim
 from fold_env.sim.state import FoldState
 
 
 @pytest.mark.parametrize("seed", range(20))
 def test_components_match_csgraph(seed: int) -> None:
+    """The components kernel (and the numpy hook-and-shortcut it replaced, which the
+    references use) against scipy's csgraph."""
+    from reference_numpy_helpers import _components
+
     rng = np.random.default_rng(seed)
     n = int(rng.integers(1, 60))
     m = int(rng.integers(0, 2 * n))
     a, b = rng.integers(0, n, m), rng.integers(0, n, m)
-    lab = cons._components(n, a, b)
     g = coo_matrix((np.ones(m), (a, b)), shape=(n, n))
     _, ref = connected_components(g, directed=False)
-    # same partition, each node labelled by the smallest node of its component
-    for c in np.unique(ref):
-        members = np.flatnonzero(ref == c)
-        assert (lab[members] == members.min()).all()
+    for lab in (components(n, a, b), _components(n, a, b)):
+        # same partition, each node labelled by the smallest node of its component
+        for c in np.unique(ref):
+            members = np.flatnonzero(ref == c)
+            assert (lab[members] == members.min()).all()
 
 
 @pytest.mark.parametrize("seed", range(10))
