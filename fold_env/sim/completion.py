@@ -395,6 +395,71 @@ def _flat_table(tab: _VertexTables, v: int) -> list[tuple[float, ...]]:
     return out
 
 
+def _within_domains(
+    state: FoldState, within: np.ndarray
+) -> tuple[list[float], list[tuple[float, ...]], list[dict[float, int]], list[int]]:
+    """The reduction pass's values and costs (module docstring, step 5): each edge keeps
+    its value or takes ``within``'s; away-moves first, then the label cost, as one
+    integer (|Σ label cost| < away_weight)."""
+    cp = state.cp
+    alpha, z0, w = state.alpha.tolist(), cp.edges_assignment.tolist(), within.tolist()
+    away_weight = 4 * cp.n_edges + 1  # > the largest difference of two label costs
+    domain, cost = [], []
+    for e in range(cp.n_edges):
+        a = float(alpha[e])
+        zv = _zval(z0[e])
+        dom_w = (a, float(w[e])) if w[e] != a else (a,)
+        domain.append(dom_w)
+        base = {x: _dist(x, zv) - _dist(a, zv) for x in dom_w}
+        cost.append({x: away_weight * max(0, c) + c for x, c in base.items()})
+    return alpha, domain, cost, [min(0, min(c.values())) for c in cost]
+
+
+#: :func:`_domains` of the last few states, by state identity (the entry holds the state,
+#: so its id cannot be reused while the entry lives): the env's probes and the data
+#: engine search many seeds and ops on one state, and the values and costs depend only on
+#: the state and on whether the op folds precreased creases only. Read-only lists.
+_DOMAINS: OrderedDict[tuple[int, bool], tuple[FoldState, tuple]] = OrderedDict()
+_DOMAIN_STATES = 8
+
+
+def _domains(
+    state: FoldState, precreased_only: bool
+) -> tuple[list[float], list[tuple[float, ...]], list[dict[float, int]], list[int]]:
+    """Every edge's current value, its domain in cost order, the cost of each value and
+    the least (most negative) cost (module docstring, steps 1 and 2)."""
+    key = (id(state), precreased_only)
+    hit = _DOMAINS.get(key)
+    if hit is not None and hit[0] is state:
+        return hit[1]
+    cp = state.cp
+    alpha, rho, z0 = state.alpha.tolist(), state.rho.tolist(), cp.edges_assignment.tolist()
+    boundary = cp.edges_is_boundary.tolist()
+    domain, cost = [], []
+    for e in range(cp.n_edges):
+        a = float(alpha[e])
+        zv = _zval(z0[e])
+        if boundary[e] or z0[e] == "B":
+            dom: tuple[float, ...] = (a,)
+        elif rho[e] > 0:
+            dom = (-180.0, 0.0, 180.0)
+        elif precreased_only or zv is None or zv == 0.0:
+            dom = (a,)
+        else:
+            dom = (a, zv) if a != zv else (a,)
+        c = {x: _dist(x, zv) - _dist(a, zv) for x in dom}
+        domain.append(tuple(sorted(dom, key=lambda x, c=c, a=a: (c[x], x != a, x))))
+        cost.append(c)
+    got = (alpha, domain, cost, [min(0, min(c.values())) for c in cost])
+    _DOMAINS[key] = (state, got)
+    while len(_DOMAINS) > _DOMAIN_STATES:
+        try:
+            _DOMAINS.popitem(last=False)
+        except KeyError:  # emptied meanwhile by another thread
+            break
+    return got
+
+
 #: Past this many entries a CP's shared options memo is cleared (a bound on memory; the
 #: memo only saves time).
 _OPTIONS_MEMO_MAX = 200_000
@@ -427,35 +492,12 @@ class _Search:
 
     def __post_init__(self) -> None:
         st, cp = self.state, self.state.cp
-        alpha, rho, z0 = st.alpha.tolist(), st.rho.tolist(), cp.edges_assignment.tolist()
-        boundary = cp.edges_is_boundary.tolist()
-        within = self.within.tolist() if self.within is not None else None
-        away_weight = 4 * cp.n_edges + 1  # > the largest difference of two label costs
-        for e in range(cp.n_edges):
-            a = float(alpha[e])
-            zv = _zval(z0[e])
-            if within is not None:
-                dom_w = (a, float(within[e])) if within[e] != a else (a,)
-                self.domain.append(dom_w)
-                # The reduction's order (module docstring, step 5): away-moves first, then
-                # the label cost, as one integer (|Σ label cost| < away_weight).
-                base = {x: _dist(x, zv) - _dist(a, zv) for x in dom_w}
-                self.cost.append({x: away_weight * max(0, c) + c for x, c in base.items()})
-                continue
-            if boundary[e] or z0[e] == "B":
-                dom: tuple[float, ...] = (a,)
-            elif rho[e] > 0:
-                dom = (-180.0, 0.0, 180.0)
-            elif self.op in PRECREASED_ONLY_OPS or zv is None or zv == 0.0:
-                dom = (a,)
-            else:
-                dom = (a, zv) if a != zv else (a,)
-
-            c = {x: _dist(x, zv) - _dist(a, zv) for x in dom}
-            self.domain.append(tuple(sorted(dom, key=lambda x, c=c, a=a: (c[x], x != a, x))))
-            self.cost.append(c)
-        self.alpha = alpha
-        self.neg = [min(0, min(c.values())) for c in self.cost]
+        if self.within is None:
+            self.alpha, self.domain, self.cost, self.neg = _domains(
+                st, self.op in PRECREASED_ONLY_OPS
+            )
+        else:
+            self.alpha, self.domain, self.cost, self.neg = _within_domains(st, self.within)
         self.interior = (~cp.vertices_is_boundary).tolist()
         self.ends = cp.edges_vertices.tolist()
         self.tab = _tables(cp)
@@ -714,6 +756,7 @@ def clear_caches() -> None:
     """Drop the memoized refolds and every CP's shared search options (they only save
     time: results are the same with them or without; tests compare both)."""
     _REFOLDS.clear()
+    _DOMAINS.clear()
     for tab in list(_TABLES.values()):
         tab.options.clear()
 
