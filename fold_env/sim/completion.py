@@ -69,6 +69,7 @@ assignment was left, or the refold's own reason for the best candidate).
 from __future__ import annotations
 
 import itertools
+import math
 import weakref
 from collections import OrderedDict
 from collections.abc import Callable
@@ -170,9 +171,10 @@ _COUNTS: dict[Op, Callable[[int, int, int], bool]] = {
 
 def _change(state: FoldState, alpha: np.ndarray, op: Op | None) -> Change | None:
     """:func:`changes_between`, or for a search of ``op`` (not None) only as much of it as
-    the op's signature needs: None when the counts already rule the signature out, and
-    ``folds_share_vertex`` left False when the op's signature does not read it. The
-    search uses it only as ``SIGNATURES[op](...)`` and for the changed edges, so the
+    the op's signature needs: None when the counts or the lines already rule the
+    signature out (every signature needs at least two lines, so lines are counted up to
+    two), and ``folds_share_vertex`` left False when the op's signature does not read it.
+    The search uses it only as ``SIGNATURES[op](...)`` and for the changed edges, so the
     search's result is the same as with :func:`changes_between`."""
     a0 = state.alpha
     changed = np.flatnonzero(alpha != a0)
@@ -196,6 +198,10 @@ def _change(state: FoldState, alpha: np.ndarray, op: Op | None) -> Change | None
             for m0, m1, c1 in lines
         ):
             lines.append((float(n[0]), float(n[1]), c))
+            if op is not None and len(lines) == _MIN_LINES:
+                break
+    if op is not None and len(lines) < _MIN_LINES:
+        return None
     need_share = op is None or op in _READS_SHARE
     share = need_share and bool(len(folds)) and _rays_from_one_vertex(cp, folds.tolist())
     return Change(
@@ -274,6 +280,10 @@ def _collinear_vertices(cp: CreasePattern) -> list[int]:
         _COLLINEAR[cp] = got
     return got
 
+
+#: Every signature below needs the changed edges on at least this many lines of the
+#: folded model (a change along one line is a simple fold); ``_change`` relies on it.
+_MIN_LINES = 2
 
 #: Per op, which changes it accepts (documented with the canonical cases in docs/ops.md).
 SIGNATURES: dict[Op, Callable[[Change], bool]] = {
@@ -395,9 +405,12 @@ def _flat_table(tab: _VertexTables, v: int) -> list[tuple[float, ...]]:
     return out
 
 
-def _within_domains(
-    state: FoldState, within: np.ndarray
-) -> tuple[list[float], list[tuple[float, ...]], list[dict[float, int]], list[int]]:
+#: What :func:`_domains` gives: every edge's value, domain and costs, the least costs, and
+#: an empty memo of :meth:`_Search._local_key` (which reads only those).
+_Domains = tuple[list[float], list[tuple[float, ...]], list[dict[float, int]], list[int], dict]
+
+
+def _within_domains(state: FoldState, within: np.ndarray) -> _Domains:
     """The reduction pass's values and costs (module docstring, step 5): each edge keeps
     its value or takes ``within``'s; away-moves first, then the label cost, as one
     integer (|Σ label cost| < away_weight)."""
@@ -412,20 +425,19 @@ def _within_domains(
         domain.append(dom_w)
         base = {x: _dist(x, zv) - _dist(a, zv) for x in dom_w}
         cost.append({x: away_weight * max(0, c) + c for x, c in base.items()})
-    return alpha, domain, cost, [min(0, min(c.values())) for c in cost]
+    return alpha, domain, cost, [min(0, min(c.values())) for c in cost], {}
 
 
 #: :func:`_domains` of the last few states, by state identity (the entry holds the state,
 #: so its id cannot be reused while the entry lives): the env's probes and the data
 #: engine search many seeds and ops on one state, and the values and costs depend only on
-#: the state and on whether the op folds precreased creases only. Read-only lists.
-_DOMAINS: OrderedDict[tuple[int, bool], tuple[FoldState, tuple]] = OrderedDict()
+#: the state and on whether the op folds precreased creases only. The lists are read
+#: only; the dict is :meth:`_Search._local_key`'s memo.
+_DOMAINS: OrderedDict[tuple[int, bool], tuple[FoldState, _Domains]] = OrderedDict()
 _DOMAIN_STATES = 8
 
 
-def _domains(
-    state: FoldState, precreased_only: bool
-) -> tuple[list[float], list[tuple[float, ...]], list[dict[float, int]], list[int]]:
+def _domains(state: FoldState, precreased_only: bool) -> _Domains:
     """Every edge's current value, its domain in cost order, the cost of each value and
     the least (most negative) cost (module docstring, steps 1 and 2)."""
     key = (id(state), precreased_only)
@@ -436,21 +448,28 @@ def _domains(
     alpha, rho, z0 = state.alpha.tolist(), state.rho.tolist(), cp.edges_assignment.tolist()
     boundary = cp.edges_is_boundary.tolist()
     domain, cost = [], []
+    # an edge's domain and costs depend only on these (its value with its sign: a -0.0
+    # is carried into the domain as it is), so edges alike share one computation
+    alike: dict[tuple, tuple[tuple[float, ...], dict[float, int]]] = {}
     for e in range(cp.n_edges):
         a = float(alpha[e])
-        zv = _zval(z0[e])
-        if boundary[e] or z0[e] == "B":
-            dom: tuple[float, ...] = (a,)
-        elif rho[e] > 0:
-            dom = (-180.0, 0.0, 180.0)
-        elif precreased_only or zv is None or zv == 0.0:
-            dom = (a,)
-        else:
-            dom = (a, zv) if a != zv else (a,)
-        c = {x: _dist(x, zv) - _dist(a, zv) for x in dom}
-        domain.append(tuple(sorted(dom, key=lambda x, c=c, a=a: (c[x], x != a, x))))
-        cost.append(c)
-    got = (alpha, domain, cost, [min(0, min(c.values())) for c in cost])
+        key = (a, math.copysign(1.0, a), boundary[e], rho[e] > 0, z0[e])
+        hit = alike.get(key)
+        if hit is None:
+            zv = _zval(z0[e])
+            if boundary[e] or z0[e] == "B":
+                dom: tuple[float, ...] = (a,)
+            elif rho[e] > 0:
+                dom = (-180.0, 0.0, 180.0)
+            elif precreased_only or zv is None or zv == 0.0:
+                dom = (a,)
+            else:
+                dom = (a, zv) if a != zv else (a,)
+            c = {x: _dist(x, zv) - _dist(a, zv) for x in dom}
+            hit = alike[key] = (tuple(sorted(dom, key=lambda x, c=c, a=a: (c[x], x != a, x))), c)
+        domain.append(hit[0])
+        cost.append(hit[1])
+    got = (alpha, domain, cost, [min(0, min(c.values())) for c in cost], {})
     _DOMAINS[key] = (state, got)
     while len(_DOMAINS) > _DOMAIN_STATES:
         try:
@@ -493,11 +512,11 @@ class _Search:
     def __post_init__(self) -> None:
         st, cp = self.state, self.state.cp
         if self.within is None:
-            self.alpha, self.domain, self.cost, self.neg = _domains(
-                st, self.op in PRECREASED_ONLY_OPS
-            )
+            got = _domains(st, self.op in PRECREASED_ONLY_OPS)
         else:
-            self.alpha, self.domain, self.cost, self.neg = _within_domains(st, self.within)
+            got = _within_domains(st, self.within)
+        # _vkeys: _local_key's memo, shared by the searches that share these values
+        self.alpha, self.domain, self.cost, self.neg, self._vkeys = got
         self.interior = (~cp.vertices_is_boundary).tolist()
         self.ends = cp.edges_vertices.tolist()
         self.tab = _tables(cp)
@@ -505,7 +524,6 @@ class _Search:
         self.angles = self.tab.angles
         self._local = self.tab.flat
         self._opts: dict[tuple[int, tuple[float | None, ...]], list | None] = {}
-        self._vkeys: dict[int, tuple] = {}
         self._in_frontier: set[int] = set()
         # Ops whose signature needs every new fold on a ray from one vertex prune a branch
         # as soon as no vertex lies on the lines of all its new folds (exact: the folds of

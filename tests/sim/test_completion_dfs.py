@@ -152,3 +152,23 @@ def test_level0_steps_equal_with_and_without_the_kernel(monkeypatch: pytest.Monk
         assert a.next_state.alpha.tobytes() == b.next_state.alpha.tobytes()
         assert np.array_equal(a.next_state.pairs, b.next_state.pairs)
         assert np.array_equal(a.next_state.above, b.next_state.above)
+
+
+def test_every_signature_needs_two_lines() -> None:
+    """``completion._change`` stops counting lines at two and gives up below two: exact
+    only while no signature accepts a change on fewer lines (and, for the bound to mean
+    something, each accepts some change on exactly two)."""
+    from fold_env.sim.completion import _MIN_LINES, SIGNATURES, Change
+
+    def shapes(lines: int) -> list[Change]:
+        return [
+            Change(f, u, x, lines, share)
+            for f in ((), (1,), (1, 2, 3))
+            for u in ((), (4,))
+            for x in ((), (5,))
+            for share in (False, True)
+        ]
+
+    for op, accepts in SIGNATURES.items():
+        assert not any(accepts(c) for c in shapes(_MIN_LINES - 1)), op
+        assert any(accepts(c) for c in shapes(_MIN_LINES)), op
