@@ -105,7 +105,9 @@ def run_cases(cases, limits: SearchLimits | None = None) -> None:  # type: ignor
 
 
 @pytest.mark.parametrize(
-    "category", ["crane", "flapping_bird", "twist_tessellation", "miura_ori", "pinwheel"]
+    "category",
+    # the stag beetle's CP has 85 vertices: two words per vertex set in the kernel
+    ["crane", "flapping_bird", "twist_tessellation", "miura_ori", "pinwheel", "stag_beetle"],
 )
 def test_equals_python_on_expert_steps_and_probes(category: str, twin: Twin) -> None:
     run_cases(probes(category, n_states=4, n_seeds=3))
