@@ -309,6 +309,61 @@ def _slot_users(table: ActionTable) -> tuple[np.ndarray, ...]:
     return _slot_users_cached(table.ops)
 
 
+#: The single-edge rules of :meth:`CandidateMasker.rows`, by row (``family``).
+_UNFOLD_ROW, _PRECREASE_ROW, _PRECREASED_ONLY_ROW = 1, 2, 3
+
+
+@kernel
+def _candidate_pass(
+    ok: np.ndarray,
+    edge: np.ndarray,
+    family: np.ndarray,
+    open_ok: np.ndarray,
+    vm_row: np.ndarray,
+    line_rows: np.ndarray,
+    line_inv: np.ndarray,
+    cut: np.ndarray,
+    not_folded: np.ndarray,
+    alpha: np.ndarray,
+    rho: np.ndarray,
+    is_open: bool,
+    hinge: np.ndarray,
+    on_line: np.ndarray,
+) -> np.ndarray:
+    """The candidate rows of one state (the rules of :meth:`CandidateMasker.rows`, which
+    prepares the per-edge inputs) in one pass over the action table."""
+    cand = ok.copy()
+    for r in range(len(cand)):
+        if not cand[r]:
+            continue
+        e = edge[r]
+        f = family[r]
+        if (
+            (f == 1 and not_folded[e])
+            or (f == 2 and alpha[e] != 0.0)
+            or (f == 3 and rho[e] <= 0)
+            or (is_open and not open_ok[r])
+            or (is_open and f == 1 and not hinge[e])
+            or (is_open and vm_row[r] and not on_line[e])
+        ):
+            cand[r] = False
+    for k in range(len(line_rows)):
+        if cut[line_inv[k]]:
+            cand[line_rows[k]] = False
+    return cand
+
+
+def _on_open_line(cp: CreasePattern, state: FoldState) -> np.ndarray:
+    """Per edge: both ends on the open fold's line in the flat base's frame, with a
+    tolerance far above the simulator's, so that this never drops a valid fold."""
+    of = state.open_fold
+    assert of is not None
+    vf = state.base_state().vertices_folded
+    dist = np.abs(vf @ np.asarray(of.normal, dtype=float) - of.offset)
+    near = dist <= 1e-6 * cp.scale
+    return near.take(cp.edges_vertices[:, 0]) & near.take(cp.edges_vertices[:, 1])
+
+
 class CandidateMasker:
     """The cheap action mask: a superset of the valid actions from exact necessary
     conditions, in a few array operations per state (no simulator call per candidate).
@@ -345,52 +400,28 @@ class CandidateMasker:
         if last_state is state and last_rows is not None:
             return last_rows
         st = self._static_of(cp)
-        cand = st["ok"].copy()
         alpha, rho = state.alpha, state.rho
-        e = st["edge"]
         not_folded = np.abs(alpha) < 180.0 - 1e-9
-        if state.open_fold is not None:  # unfolding the open fold's hinges is allowed
+        of = state.open_fold
+        if of is None:
+            hinge = on_line = not_folded  # unread: the kernel's 3-D rules are off
+        else:
             not_folded = not_folded.copy()
-            not_folded[state.open_fold.hinges] = False
-        for rows, bad in (
-            (st["unfold"], not_folded),
-            (st["precrease"], alpha != 0.0),
-            (st["precreased_only"], rho <= 0),
-        ):
-            if len(rows):
-                cand[rows[bad.take(e.take(rows))]] = False
-        if state.open_fold is not None:
-            self._open_state_rows(cp, state, st, cand)
-        line_rows = st["line_all"]
-        if len(line_rows):
-            # every seed of these rows tested at once (one compiled call), candidates or not
-            cut = lines_clearly_cut(state, st["line_seeds"]).take(st["line_inv"])
-            cand[line_rows[cut & cand.take(line_rows)]] = False
-        out = np.flatnonzero(cand)
+            not_folded[of.hinges] = False  # unfolding the open fold's hinges is allowed
+            hinge = np.zeros(cp.n_edges, dtype=bool)
+            hinge[of.hinges] = True
+            on_line = _on_open_line(cp, state)
+        # every seed of the line rows tested at once, candidates or not
+        cut = lines_clearly_cut(state, st["line_seeds"]) if len(st["line_all"]) else not_folded
+        cand = _candidate_pass(
+            st["ok"], st["edge"], st["family"], st["open_ok"], st["valley_mountain_row"],
+            st["line_all"], st["line_inv"], cut, not_folded, alpha, rho,
+            of is not None, hinge, on_line,
+        )  # fmt: skip
+        out = cand.nonzero()[0]
         out.setflags(write=False)
         self._last = (state, out)
         return out
-
-    @staticmethod
-    def _open_state_rows(cp: CreasePattern, state: FoldState, st: dict, cand: np.ndarray) -> None:
-        """Drop from ``cand`` what a 3-D state answers ``not_flat`` (see the class
-        docstring; :meth:`~fold_env.sim.level0.Level0Sim._from_open` is the exact rule)."""
-        of = state.open_fold
-        assert of is not None
-        cand &= st["open_ok"]
-        e = st["edge"]
-        hinge = np.zeros(cp.n_edges, dtype=bool)
-        hinge[of.hinges] = True
-        unfold = st["unfold"]
-        cand[unfold[~hinge.take(e.take(unfold))]] = False
-        # both ends of the seed on the open fold's line (in the flat base's frame), with a
-        # tolerance far above the simulator's so that this never drops a valid fold
-        vf = state.base_state().vertices_folded
-        dist = np.abs(vf @ np.asarray(of.normal, dtype=float) - of.offset)
-        near = dist <= 1e-6 * cp.scale
-        on_line = near.take(cp.edges_vertices[:, 0]) & near.take(cp.edges_vertices[:, 1])
-        vm = st["valley_mountain"]
-        cand[vm[~on_line.take(e.take(vm))]] = False
 
     def factorized(self, cp: CreasePattern, state: FoldState) -> np.ndarray:
         """MaskablePPO's per-dimension mask of the candidates (bool)."""
@@ -437,9 +468,19 @@ class CandidateMasker:
             "line_all": rows_of(Op.VALLEY, Op.MOUNTAIN, Op.PRECREASE, scope_all=True),
             "valley_mountain": rows_of(Op.VALLEY, Op.MOUNTAIN),
         }
+        # per row: which of the three single-edge rules of rows() applies to it (the
+        # op sets are disjoint), and whether it is a valley or mountain
+        family = np.zeros(len(ok), dtype=np.int8)
+        family[got["unfold"]] = _UNFOLD_ROW
+        family[got["precrease"]] = _PRECREASE_ROW
+        family[got["precreased_only"]] = _PRECREASED_ONLY_ROW
+        got["family"] = family
+        vm_row = np.zeros(len(ok), dtype=np.bool_)
+        vm_row[got["valley_mountain"]] = True
+        got["valley_mountain_row"] = vm_row
         seeds, inv = np.unique(edge.take(got["line_all"]), return_inverse=True)
         got["line_seeds"], got["line_inv"] = seeds, inv.reshape(-1)
-        # what a 3-D state may still accept at all (the finer rules: _open_state_rows)
+        # what a 3-D state may still accept at all (the finer rules: rows())
         open_ok = np.zeros(len(ok), dtype=bool)
         open_ok[rows_of(Op.STOP, Op.TURN_OVER, Op.ROTATE, Op.UNFOLD, Op.VALLEY, Op.MOUNTAIN)] = True
         got["open_ok"] = open_ok
