@@ -453,9 +453,9 @@ def _domains(state: FoldState, precreased_only: bool) -> _Domains:
     alike: dict[tuple, tuple[tuple[float, ...], dict[float, int]]] = {}
     for e in range(cp.n_edges):
         a = float(alpha[e])
-        key = (a, math.copysign(1.0, a), boundary[e], rho[e] > 0, z0[e])
-        hit = alike.get(key)
-        if hit is None:
+        kind = (a, math.copysign(1.0, a), boundary[e], rho[e] > 0, z0[e])
+        same = alike.get(kind)
+        if same is None:
             zv = _zval(z0[e])
             if boundary[e] or z0[e] == "B":
                 dom: tuple[float, ...] = (a,)
@@ -466,9 +466,9 @@ def _domains(state: FoldState, precreased_only: bool) -> _Domains:
             else:
                 dom = (a, zv) if a != zv else (a,)
             c = {x: _dist(x, zv) - _dist(a, zv) for x in dom}
-            hit = alike[key] = (tuple(sorted(dom, key=lambda x, c=c, a=a: (c[x], x != a, x))), c)
-        domain.append(hit[0])
-        cost.append(hit[1])
+            same = alike[kind] = (tuple(sorted(dom, key=lambda x, c=c, a=a: (c[x], x != a, x))), c)
+        domain.append(same[0])
+        cost.append(same[1])
     got = (alpha, domain, cost, [min(0, min(c.values())) for c in cost], {})
     _DOMAINS[key] = (state, got)
     while len(_DOMAINS) > _DOMAIN_STATES:

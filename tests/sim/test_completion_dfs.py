@@ -174,3 +174,52 @@ def test_every_signature_needs_two_lines() -> None:
     for op, accepts in SIGNATURES.items():
         assert not any(accepts(c) for c in shapes(_MIN_LINES - 1)), op
         assert any(accepts(c) for c in shapes(_MIN_LINES)), op
+
+
+def _domains_by_edge(state, precreased_only: bool):  # type: ignore[no-untyped-def]
+    """Each edge's domain and costs computed on its own, as ``_Search`` did before edges
+    alike shared one computation (the module docstring's steps 1 and 2)."""
+    from fold_env.sim.completion import _dist, _zval
+
+    cp = state.cp
+    domain, cost = [], []
+    for e in range(cp.n_edges):
+        a, z0 = float(state.alpha[e]), str(cp.edges_assignment[e])
+        zv = _zval(z0)
+        if cp.edges_is_boundary[e] or z0 == "B":
+            dom: tuple[float, ...] = (a,)
+        elif state.rho[e] > 0:
+            dom = (-180.0, 0.0, 180.0)
+        elif precreased_only or zv is None or zv == 0.0:
+            dom = (a,)
+        else:
+            dom = (a, zv) if a != zv else (a,)
+        c = {x: _dist(x, zv) - _dist(a, zv) for x in dom}
+        domain.append(tuple(sorted(dom, key=lambda x, c=c, a=a: (c[x], x != a, x))))
+        cost.append(c)
+    return domain, cost
+
+
+def test_domains_equal_per_edge_and_are_memoized() -> None:
+    """Values, domains and costs of the memoized, shared computation equal the per-edge
+    one, signs of zeros included (a -0.0 is carried into the result's alpha), and a
+    second search on the same state reuses them."""
+    import struct
+
+    from fold_env.sim.completion import _domains
+    from fold_env.tasks import get_instance, list_instances
+
+    def bits(domain):  # type: ignore[no-untyped-def]
+        return [tuple(struct.pack("d", x) for x in dom) for dom in domain]
+
+    inst = get_instance(list_instances(category="crane", split="train")[0])
+    for state in inst.states[::3]:
+        for flag in (False, True):
+            completion.clear_caches()
+            alpha, domain, cost, neg, _ = got = _domains(state, flag)
+            ref_domain, ref_cost = _domains_by_edge(state, flag)
+            assert bits(domain) == bits(ref_domain) and cost == ref_cost
+            assert neg == [min(0, min(c.values())) for c in ref_cost]
+            assert struct.pack(f"{len(alpha)}d", *alpha) == state.alpha.tobytes()
+            assert _domains(state, flag) is got  # memoized
+    assert len(inst.states[::3]) >= 5
