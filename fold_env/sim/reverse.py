@@ -167,19 +167,19 @@ def _split_halves(
     piece[members] = piece_of_member
     area = np.bincount(piece_of_member, weights=cp.faces_area[members], minlength=k)
     has_hinge = np.bincount(piece_of_member, weights=hinged[members], minlength=k) > 0
-    # "lo below hi" relations between pieces, from the current stacking.
-    below: set[tuple[int, int]] = set()
-    for (i, j), a in zip(state.pairs.tolist(), state.above.tolist(), strict=True):
-        pi, pj = piece[i], piece[j]
-        if pi >= 0 and pj >= 0 and pi != pj:
-            below.add((int(pj), int(pi)) if a > 0 else (int(pi), int(pj)))
+    # "lo below hi" relations between pieces, from the current stacking (each once).
+    pi, pj = piece[state.pairs[:, 0]], piece[state.pairs[:, 1]]
+    across_pieces = (pi >= 0) & (pj >= 0) & (pi != pj)
+    up = state.above[across_pieces] > 0
+    pi, pj = pi[across_pieces], pj[across_pieces]
+    below = np.unique(np.where(up, pj * k + pi, pi * k + pj))
     cuts = np.flatnonzero(cut)
     cut_pieces = piece[ef[cuts]]
     at_l = on_l[ev[cuts, 0]] | on_l[ev[cuts, 1]]
     masks = np.arange(1, (1 << k) - 1, dtype=np.int64)  # bit set: the piece is in H₋
     bit = (masks[:, None] >> np.arange(k)) & 1
     ok = np.ones(len(masks), dtype=bool)
-    for lo, hi in below:
+    for lo, hi in zip((below // k).tolist(), (below % k).tolist(), strict=True):
         ok &= ~((bit[:, hi] == 1) & (bit[:, lo] == 0))
     ok &= (bit[:, has_hinge] == 1).any(axis=1) & (bit[:, has_hinge] == 0).any(axis=1)
     across = bit[:, cut_pieces[:, 0]] != bit[:, cut_pieces[:, 1]]
@@ -279,10 +279,7 @@ def reverse_fold(
             ),
         )
 
-    old = {
-        (int(i), int(j)): int(a)
-        for (i, j), a in zip(state.pairs.tolist(), state.above.tolist(), strict=True)
-    }
+    old = dict(zip(map(tuple, state.pairs.tolist()), state.above.tolist(), strict=True))
     hinge_pairs = {
         (min(int(ef[e, 0]), int(ef[e, 1])), max(int(ef[e, 0]), int(ef[e, 1])))
         for e in hinges[~was_folded].tolist()
@@ -355,9 +352,7 @@ def reverse_fold(
         )
 
     # Crease angles from the stacking: V iff the second face is on the first's front.
-    order = {
-        (int(i), int(j)): int(a) for (i, j), a in zip(pairs.tolist(), above.tolist(), strict=True)
-    }
+    order = dict(zip(map(tuple, pairs.tolist()), above.tolist(), strict=True))
     orient = moved.faces_orientation
     alpha = state.alpha.copy()
     alpha[hinges[was_folded]] = 0.0
