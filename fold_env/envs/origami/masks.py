@@ -339,11 +339,11 @@ def _candidate_pass(
         e = edge[r]
         f = family[r]
         if (
-            (f == 1 and not_folded[e])
-            or (f == 2 and alpha[e] != 0.0)
-            or (f == 3 and rho[e] <= 0)
+            (f == _UNFOLD_ROW and not_folded[e])
+            or (f == _PRECREASE_ROW and alpha[e] != 0.0)
+            or (f == _PRECREASED_ONLY_ROW and rho[e] <= 0)
             or (is_open and not open_ok[r])
-            or (is_open and f == 1 and not hinge[e])
+            or (is_open and f == _UNFOLD_ROW and not hinge[e])
             or (is_open and vm_row[r] and not on_line[e])
         ):
             cand[r] = False
