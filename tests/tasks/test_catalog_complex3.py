@@ -184,12 +184,14 @@ def _build_reference(out: Queue) -> None:  # type: ignore[type-arg]
 @pytest.mark.slow
 @pytest.mark.xfail(
     strict=True,
-    raises=TimeoutError,
+    # the answer comes in about 20 s here: a slower machine may hit the time limit first
+    raises=(AssertionError, TimeoutError),
     reason=(
-        "grounding stalls at program step 12, the front petal fold of the blintzed base "
-        "(16 crease segments with the blintz continuations): no single token action "
-        "reproduces it, and ground._find_split's trials (each a completion search on the "
-        "final CP) ran over 15 min without an answer; steps 0-11 ground in under 30 s"
+        "grounding fails at step 13, the front petal fold of the blintzed base: the petal "
+        "completion that reproduces it cannot be proven the least-cost one within the node "
+        "cap (docs/design/complex-tier-pending.md), so no token action reproduces the step; "
+        "with the compiled completion search the split trials reach that answer within the "
+        "time limit (the Python search ran over 15 min)"
     ),
 )
 def test_build_instance_grounds_the_reference_setting() -> None:
