@@ -173,7 +173,6 @@ class Level0Sim:
                 edges=(e,), message="the seed edge is the paper's outline"
             )
         n, d, seed, sides, moving_side = _seed_line(cp, state, act)
-        viewer = -1 if state.flipped else 1
         scope = "flap" if act.scope is Scope.FLAP else "all"
         if act.op in _REVERSE:
             rev = reverse_fold(
@@ -204,7 +203,7 @@ class Level0Sim:
             towards = 1 if state.order_of(seed, other) > 0 else -1
             scope = "flap"
         else:
-            towards = viewer if act.op in (Op.VALLEY, Op.PRECREASE) else -viewer
+            towards = _towards(state, act.op)
             if act.op is Op.PRECREASE and state.alpha[e] != 0.0:
                 return Reason.PRECONDITION, Attribution(
                     edges=(e,), message="precrease needs a flat seed edge"
@@ -600,6 +599,13 @@ def _seed_line(
     return n, d, seed, sides, int(sides[0][seed])
 
 
+def _towards(state: FoldState, op: Op) -> int:
+    """Where a token line fold swings its paper (model ±z): valley and precrease towards
+    the viewer, mountain away."""
+    viewer = -1 if state.flipped else 1
+    return viewer if op in (Op.VALLEY, Op.PRECREASE) else -viewer
+
+
 def _moves_as_open_fold(cp: CreasePattern, base: FoldState, act: FoldAction, of: OpenFold) -> bool:
     """Whether the flat fold of a valley / mountain ``act`` on ``base`` (the open fold's
     flat state) would swing the open fold's paper the same way, judged from its moving
@@ -609,8 +615,7 @@ def _moves_as_open_fold(cp: CreasePattern, base: FoldState, act: FoldAction, of:
     outline, _, _ = _edge_lists(cp)
     if outline[int(act.edge)]:  # type: ignore[arg-type]
         return False
-    viewer = -1 if base.flipped else 1
-    towards = viewer if act.op is Op.VALLEY else -viewer
+    towards = _towards(base, act.op)
     if towards != of.towards:
         return False
     n, d, seed, sides, moving_side = _seed_line(cp, base, act)

@@ -123,7 +123,7 @@ def crossing_pairs(
 
     A box filter, then the open-chord test of the module docstring, pair by pair in a
     compiled kernel (:func:`_crossing_depths`; its numpy version is the reference in
-    ``tests/sim/reference_partial.py``)."""
+    ``tests/sim/reference_crossing.py``)."""
     fa = np.ascontiguousarray(fa, dtype=np.int64)
     fb = np.ascontiguousarray(fb, dtype=np.int64)
     if len(fa) == 0:
