@@ -20,7 +20,7 @@ import numpy as np
 
 from ..cp.pattern import CreasePattern
 
-__all__ = ["FlatGeometry", "flat_geometry", "padded_cycles", "reflection_across"]
+__all__ = ["FlatGeometry", "face_cycles", "flat_geometry", "padded_cycles", "reflection_across"]
 
 
 @dataclass(frozen=True)
@@ -108,7 +108,7 @@ def flat_geometry(cp: CreasePattern, folded: np.ndarray, *, root_face: int = 0) 
 
     # Every corner placed through its face; a vertex's first placement (face order) is its
     # position, the others measure the closure error.
-    fv = _corners(cp)
+    fv = face_cycles(cp)
     img = (coords[fv] @ mats.transpose(0, 2, 1) + trans[:, None]).reshape(-1, 2)
     ids = fv.ravel()
     verts, first = np.unique(ids, return_index=True)
@@ -178,7 +178,9 @@ def padded_cycles(faces_vertices: Sequence[Sequence[int]]) -> np.ndarray:
 _CORNERS: weakref.WeakKeyDictionary[CreasePattern, np.ndarray] = weakref.WeakKeyDictionary()
 
 
-def _corners(cp: CreasePattern) -> np.ndarray:
+def face_cycles(cp: CreasePattern) -> np.ndarray:
+    """``padded_cycles(cp.faces_vertices)``, built once per CP (read-only): the 3-D
+    checks pose every face's corners on every probe."""
     got = _CORNERS.get(cp)
     if got is None:
         got = padded_cycles(cp.faces_vertices)

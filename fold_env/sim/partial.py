@@ -45,7 +45,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..cp.pattern import CreasePattern
-from .flat import padded_cycles
+from .flat import face_cycles
 from .kernels import helper, kernel
 from .state import FoldState, OpenFold, _layers_checked, _ro, lifted_poses, rotation3d
 
@@ -106,7 +106,7 @@ def rigid_poses(
 
 def faces_polygons3d(cp: CreasePattern, rot: np.ndarray, trans: np.ndarray) -> np.ndarray:
     """(F, K, 3) corners of every face posed by ``(rot, trans)`` (padded cycles)."""
-    xy = cp.vertices_coords[padded_cycles(cp.faces_vertices)]  # (F, K, 2)
+    xy = cp.vertices_coords[face_cycles(cp)]  # (F, K, 2)
     return np.einsum("fij,fkj->fki", rot[:, :, :2], xy) + trans[:, None, :]
 
 

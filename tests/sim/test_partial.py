@@ -4,7 +4,6 @@ allows (docs/ops.md "Partial angles")."""
 from __future__ import annotations
 
 import json
-from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -364,11 +363,20 @@ def test_crossing_kernel_canonical_cases() -> None:
             assert depth[0] == pytest.approx(ref, abs=1e-9)
 
 
+class _FaceSoup:
+    """A stand-in CP: only vertices_coords, faces_vertices and scale are read. A plain
+    class, not a SimpleNamespace: per-CP caches hold their CP by weak reference, keyed by
+    identity, which a SimpleNamespace does not allow."""
+
+    def __init__(self, **fields: object) -> None:
+        self.__dict__.update(fields)
+
+
 def _two_face_cp(cp):  # type: ignore[no-untyped-def]
     """A CP object with two copies of the unit square face (only vertices_coords,
     faces_vertices and scale are read by the kernel)."""
 
-    return SimpleNamespace(
+    return _FaceSoup(
         vertices_coords=cp.vertices_coords,
         faces_vertices=[list(cp.faces_vertices[0]), list(cp.faces_vertices[0])],
         scale=cp.scale,
@@ -398,7 +406,7 @@ def test_crossing_kernel_matches_the_reference_on_random_polygons(pair) -> None:
     (p0, r0, t0), (p1, r1, t1) = pair
     assume(_convex_ok(p0) and _convex_ok(p1))
 
-    two = SimpleNamespace(
+    two = _FaceSoup(
         vertices_coords=np.vstack([p0, p1]),
         faces_vertices=[list(range(len(p0))), list(range(len(p0), len(p0) + len(p1)))],
         scale=1.0,
