@@ -9,8 +9,6 @@ whole crane and the house; and the invalid cases.
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 import pytest
 from test_compound import BIRD_BASE, PRECREASES, PRELIMINARY
@@ -341,11 +339,11 @@ def test_whole_crane_grounds_with_token_compound_ops() -> None:
     assert g.cp.n_faces == 72 and len(g.actions) == len(run.states) - 1
     s = replay(g)
     assert s == g.states[-1]
-    # A token collapse on the crane-size CP stays well under a second.
+    # A fresh simulator takes the first token collapse on the crane-size CP (how long it
+    # takes is benchmarks/level0.py's "collapse" row, not a test's business).
     k = next(i for i, a in enumerate(g.actions) if a.op is Op.COLLAPSE)
-    t0 = time.perf_counter()
     r = Level0Sim().step(g.cp, g.states[k], g.actions[k])
-    assert r.valid and time.perf_counter() - t0 < 5.0
+    assert r.valid and r.next_state == g.states[k + 1]
 
 
 def test_flat_fold_tables_hold_exactly_the_local_assignments_that_fold_flat(
