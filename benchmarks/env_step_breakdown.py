@@ -100,6 +100,21 @@ def main() -> None:
     row("simulator, all calls", sum(c for c, _ in calls.values()), sim_total)
     row("observation + cheap mask (steps and resets)", obs_time[1], obs_time[0])
     row("rest (sampling, decoding, reward, wrappers)", n, wall - sim_total - obs_time[0])
+    # What the step could reach if a part cost nothing, from this run's own times: the
+    # ceilings say which parts alone keep a target out of reach.
+    from fold_env.sim.completion import COMPOUND_OPS
+
+    compound = {op.value for op in COMPOUND_OPS}
+    t_compound = sum(t for (op, _), (_, t) in calls.items() if op in compound)
+    lines += [
+        "",
+        "Ceilings from this run (steps/s if a part cost nothing):",
+        f"- compound probes free: {n / (wall - t_compound):,.0f}",
+        f"- line-fold and other simulator calls free (compound probes kept): "
+        f"{n / (wall - (sim_total - t_compound)):,.0f}",
+        f"- the whole simulator free (observation, mask and the rest only): "
+        f"{n / (wall - sim_total):,.0f}",
+    ]
     text = "\n".join(lines)
     print(text)
     if args.write:
