@@ -21,6 +21,12 @@ Rows (median over ``--repeat`` runs, one process, on whatever cores the machine 
   and counts the steps it did;
 * ``sync x N`` — the same random policies in a ``SyncVectorEnv`` of ``--n-envs`` envs
   (env-steps/s, summed over envs);
+* ``async x N`` — random valid play in an ``AsyncVectorEnv`` of ``--n-envs`` forked
+  processes: what the machine's cores give together (the targets name SyncVectorEnv,
+  which steps its envs one after another in one process);
+* ``N independent processes side by side`` — the single random-valid run in as many
+  forked processes as the machine has cores, at once (the sum of their rates): the cores'
+  worth without a vector env's per-step barrier;
 * ``cheap mask`` — one ``action_masks()`` (default ``mask_mode="cheap"``) on the expert's
   states, fresh each time (ms per state);
 * ``joint mask, cold`` / ``warm`` — one exact ``joint_action_mask()`` on the expert's
@@ -33,6 +39,7 @@ Rows (median over ``--repeat`` runs, one process, on whatever cores the machine 
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import sys
 import time
@@ -190,6 +197,49 @@ def vector(instance: str, n_envs: int, valid: bool):
     return run
 
 
+def vector_async(instance: str, n_envs: int):
+    """Random valid play in an ``AsyncVectorEnv`` (one process per env, forked): each
+    step asks every env for a valid action (``call("sample_valid_action", rng)``, one
+    round trip) and then steps them all. The envs of one step share that step's seeded
+    generator (each draws from its own state's valid set with it)."""
+    fns = [lambda: make(instance)] * n_envs
+    vec = gym.vector.AsyncVectorEnv(fns, context="fork")
+    vec.reset(seed=0)
+
+    def run(steps: int) -> int:
+        n = max(1, steps // n_envs)
+        t0 = time.perf_counter()
+        for k in range(n):
+            if k and _over(t0):
+                return k * n_envs
+            rng = np.random.default_rng([0, k])
+            vec.step(np.stack(vec.call("sample_valid_action", rng)))
+        return n * n_envs
+
+    return run
+
+
+def _one_process_rate(args: tuple[str, int]) -> float:
+    instance, steps = args
+    run = random_valid(instance)
+    run(8)  # kernels loaded from numba's cache outside the timing
+    t = time.perf_counter()
+    n = run(steps)
+    return n / (time.perf_counter() - t)
+
+
+def processes_side_by_side(instance: str, procs: int, steps: int, repeat: int) -> float:
+    """Random valid play in ``procs`` independent processes at once, one env each (no
+    vector env, no step barrier): the sum of their rates, median over ``repeat``."""
+    import multiprocessing
+
+    out = []
+    with multiprocessing.get_context("fork").Pool(procs) as pool:
+        for _ in range(repeat):
+            out.append(sum(pool.map(_one_process_rate, [(instance, steps)] * procs)))
+    return statistics.median(out)
+
+
 def cheap_mask_ms(instance: str, repeat: int) -> float:
     env = make(instance, mask_in_obs=False)
     env.reset(seed=0)
@@ -242,6 +292,7 @@ def main() -> None:
     OPS = None if args.ops == "all" else tuple(args.ops.split(","))
     inst = pick_instance(args.task)
     n, m = args.n_envs, args.mask_steps
+    cores = os.cpu_count() or 1
     head = (
         f"Env throughput on `{inst}`, ops={args.ops} ({args.steps} steps per run, random-valid "
         f"rows {m}; median of {args.repeat}; shared 2-core machine, noisy). Random valid = "
@@ -265,6 +316,14 @@ def main() -> None:
         ),
         ("single, random valid", lambda: rate(random_valid(inst), m, args.repeat)),
         (f"sync x {n}, random valid", lambda: rate(vector(inst, n, True), m, args.repeat)),
+        (
+            f"async x {n} (one process per env), random valid",
+            lambda: rate(vector_async(inst, n), m, args.repeat),
+        ),
+        (
+            f"{cores} independent processes side by side, random valid (sum)",
+            lambda: processes_side_by_side(inst, cores, m, args.repeat),
+        ),
     ]
     if args.no_masks:
         rows = rows[:3]
