@@ -18,12 +18,15 @@ Choices (kept small so that it learns on 2 CPU cores in a few minutes):
 * :class:`FlatFoldsOnly`: the partial angles masked out (a flat model needs 180° folds).
 
 Measured on the project's 2-core CPU machine (shared, noisy), seed 0, defaults, torch 1
-thread, after partial angles landed: 8,000 steps of training took 219 s (about 37 env
-steps/s, dominated by exact masks of newly visited states, cached after). The greedy
-policy then folds the dog face from the unfolded sheet in 4 folds and ``stop`` (return
-1.95), which is 10/10 evaluation episodes (a deterministic policy on one instance, so in
-effect one trajectory). It found its own program (valley e7, valley e3, mountain e8,
-mountain e12), not the reference one. The same run with every angle allowed (no
+thread, on 2026-12-25 (commit ``3b4b817``): 8,000 steps of training took 105 s (112 s in
+a second run with the same result: seeded runs repeat exactly; about 75 env steps/s,
+dominated by exact masks of newly visited states, cached after). The greedy policy then
+folds the dog face from the unfolded sheet in 4 folds and ``stop`` (return 1.95), which
+is 10/10 evaluation episodes (a deterministic policy on one instance, so in effect one
+trajectory). It found its own program (valley e13, valley e15 as a flap, valley e5,
+mountain e12), not the reference one. After partial angles landed (an earlier simulator)
+the same defaults took 219 s for the same 10/10 with another program of its own (valley
+e7, valley e3, mountain e8, mountain e12). The same run with every angle allowed (no
 ``FlatFoldsOnly``) ended at 0/10 after 687 s: the greedy policy re-opened a valley at
 22.5° until the time limit. The uniform random valid agent: 0/10. Before partial angles
 existed, 8,000 steps took 450 s for the same 10/10 (training success with the expert
