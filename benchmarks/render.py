@@ -23,6 +23,7 @@ import statistics
 import sys
 import time
 import warnings
+from collections.abc import Callable
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -37,7 +38,7 @@ from fold_env.tasks import get_instance, list_instances  # noqa: E402
 WIDTH, HEIGHT = 320, 240
 
 
-def _times(fn, repeat: int) -> tuple[float, float]:
+def _times(fn: Callable[[], object], repeat: int) -> tuple[float, float]:
     """(median, min) ms of ``fn()`` over ``repeat`` calls, after one untimed call."""
     fn()
     out = []
@@ -60,7 +61,8 @@ def bench(category: str, repeat: int) -> list[str]:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # the fallback's one-per-process notice
         for name, make_fn in (
-            ("env.render()", lambda s: lambda: (base.set_state(s), env.render())),
+            # the state is set before the timing (set_state also builds the observation)
+            ("env.render()", lambda s: (base.set_state(s), env.render)[1]),
             ("gl", lambda s: lambda: render_state(s, WIDTH, HEIGHT, backend="gl")),
             ("mpl", lambda s: lambda: render_state(s, WIDTH, HEIGHT, backend="mpl")),
         ):
