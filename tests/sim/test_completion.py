@@ -339,8 +339,9 @@ def test_whole_crane_grounds_with_token_compound_ops() -> None:
     assert g.cp.n_faces == 72 and len(g.actions) == len(run.states) - 1
     s = replay(g)
     assert s == g.states[-1]
-    # A fresh simulator takes the first token collapse on the crane-size CP (how long it
-    # takes is benchmarks/level0.py's "collapse" row, not a test's business).
+    # A fresh simulator takes the first token collapse on the crane-size CP. How long
+    # collapses take is for benchmarks, not tests: benchmarks/level0.py (a small collapse)
+    # and benchmarks/env_step_breakdown.py (compound ops on crane states).
     k = next(i for i, a in enumerate(g.actions) if a.op is Op.COLLAPSE)
     r = Level0Sim().step(g.cp, g.states[k], g.actions[k])
     assert r.valid and r.next_state == g.states[k + 1]
