@@ -363,10 +363,45 @@ class CreasePattern:
             loops.append(_readonly(np.asarray(loop, dtype=np.int64)))
         return tuple(loops)
 
+    def _check_islands(self) -> None:
+        """Raise BoundaryError where the faces of one piece of the edge graph lie inside a
+        face of another: a loop of creases not connected to the outline, whose
+        surrounding face would have a hole (FOLD faces are simple cycles). Separate
+        sheets side by side are left to the outline checks."""
+        if self.n_faces < 2:
+            return
+        from scipy.sparse import coo_matrix
+        from scipy.sparse.csgraph import connected_components
+        from shapely.geometry import Polygon
+
+        ev = self.edges_vertices
+        n_v = self.n_vertices
+        graph = coo_matrix((np.ones(len(ev)), (ev[:, 0], ev[:, 1])), shape=(n_v, n_v))
+        _, label = connected_components(graph, directed=False)
+        piece = label[[f[0] for f in self.faces_vertices]]
+        if (piece == piece[0]).all():
+            return  # the common case: one piece
+        polys = []
+        for f in self.faces_vertices:
+            poly = Polygon(self.vertices_coords[list(f)])
+            polys.append(poly if poly.is_valid else poly.buffer(0))
+        for p in np.unique(piece).tolist():
+            first = int(np.flatnonzero(piece == p)[0])
+            inside = polys[first].representative_point()
+            if any(polys[g].contains(inside) for g in np.flatnonzero(piece != p).tolist()):
+                raise BoundaryError(
+                    "edges inside the paper form a closed loop that is not connected to "
+                    "its outline: the face around the loop would have a hole, which "
+                    "crease-pattern faces cannot have (connect the loop to the rest or "
+                    "remove it)",
+                    element=("vertex", int(self.faces_vertices[first][0])),
+                )
+
     def _check_sheet(self) -> None:
         from shapely.geometry import Polygon
         from shapely.validation import explain_validity
 
+        self._check_islands()
         polys = []
         for loop in self._outline_loops:
             pts = self.vertices_coords[loop]

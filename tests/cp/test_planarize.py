@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
+from itertools import pairwise
+
 import numpy as np
-from hypothesis import given, settings
+import pytest
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from fold_env.cp import CreasePattern, planarize
+from fold_env.cp.errors import BoundaryError
 from fold_env.cp.io.soup import cp_from_segments
 from fold_env.cp.planarize import find_defects
 
@@ -85,10 +89,49 @@ def test_outline_edges_become_boundary() -> None:
 grid = st.integers(0, 4).map(lambda k: k / 4)
 
 
+def _has_floating_loop(lines: list) -> bool:
+    """Whether the lines, noded by shapely, hold a cycle in a component that does not
+    reach the square's outline (independent of the planarizer)."""
+    import networkx as nx
+    import shapely
+    from shapely.geometry import LineString
+
+    # on a fixed grid (snap rounding), as the planarizer merges points closer than eps
+    noded = shapely.unary_union([LineString(s) for s in [*SQUARE, *lines]], grid_size=1e-9)
+    g = nx.Graph()
+    for part in getattr(noded, "geoms", [noded]):
+        pts = [(round(x, 9), round(y, 9)) for x, y in part.coords]
+        g.add_edges_from((u, v) for u, v in pairwise(pts) if u != v)  # noding's near-twins
+    on_outline = {p for p in g if p[0] in (0.0, 1.0) or p[1] in (0.0, 1.0)}
+    return any(
+        not (comp & on_outline) and g.subgraph(comp).number_of_edges() >= len(comp)
+        for comp in nx.connected_components(g)
+    )
+
+
+def test_a_floating_crease_loop_is_a_typed_error() -> None:
+    # A triangle of creases connected to nothing: the face around it would have a hole.
+    tri = [((0.25, 0.25), (0.25, 0.5)), ((0.25, 0.25), (0.5, 0.25)), ((0.25, 0.5), (0.5, 0.25))]
+    assert _has_floating_loop(tri) and not _has_floating_loop(tri[:2])
+    with pytest.raises(BoundaryError, match="closed loop that is not connected to its outline"):
+        soup([*SQUARE, *tri], ["B"] * 4 + ["V"] * 3)
+    # Joined to the outline by one more crease it is an ordinary pattern.
+    cp = soup([*SQUARE, *tri, ((0.0, 0.25), (0.25, 0.25))], ["B"] * 4 + ["V"] * 4)
+    assert np.isclose(cp.faces_area.sum(), 1.0)
+
+
 @settings(max_examples=60, deadline=None)
 @given(st.lists(st.tuples(grid, grid, grid, grid), min_size=1, max_size=12))
+# found by a CI run: a triangle of creases that touches nothing else
+@example(raw=[(0.25, 0.25, 0.25, 0.5), (0.25, 0.25, 0.5, 0.25), (0.25, 0.5, 0.5, 0.25)])
 def test_random_soup_planarizes_to_a_defect_free_sheet(raw: list) -> None:
     lines = [((a, b), (c, d)) for a, b, c, d in raw if (a, b) != (c, d)]
+    if _has_floating_loop(lines):
+        # FOLD faces are simple polygons: a loop of creases that does not reach the
+        # outline would leave a face with a hole, and is refused as such
+        with pytest.raises(BoundaryError, match="not connected to its outline"):
+            soup([*SQUARE, *lines], ["B"] * 4 + ["V"] * len(lines))
+        return
     cp = soup([*SQUARE, *lines], ["B"] * 4 + ["V"] * len(lines))
     assert find_defects(cp.vertices_coords, cp.edges_vertices) == []
     assert (cp.faces_area > 0).all()
