@@ -26,6 +26,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from benchmarks.env_throughput import make, pick_instance  # noqa: E402
+from fold_env.sim.completion import COMPOUND_OPS  # noqa: E402
 
 
 def main() -> None:
@@ -102,8 +103,6 @@ def main() -> None:
     row("rest (sampling, decoding, reward, wrappers)", n, wall - sim_total - obs_time[0])
     # What the step could reach if a part cost nothing, from this run's own times: the
     # ceilings say which parts alone keep a target out of reach.
-    from fold_env.sim.completion import COMPOUND_OPS
-
     compound = {op.value for op in COMPOUND_OPS}
     t_compound = sum(t for (op, _), (_, t) in calls.items() if op in compound)
     lines += [

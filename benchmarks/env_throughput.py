@@ -223,9 +223,7 @@ def _one_process_rate(args: tuple[str, int]) -> float:
     instance, steps = args
     run = random_valid(instance)
     run(8)  # kernels loaded from numba's cache outside the timing
-    t = time.perf_counter()
-    n = run(steps)
-    return n / (time.perf_counter() - t)
+    return rate(run, steps, 1)
 
 
 def processes_side_by_side(instance: str, procs: int, steps: int, repeat: int) -> float:

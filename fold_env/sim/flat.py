@@ -175,15 +175,15 @@ def padded_cycles(faces_vertices: Sequence[Sequence[int]]) -> np.ndarray:
     return np.array([[*f, *[f[0]] * (k - len(f))] for f in faces_vertices], dtype=np.int64)
 
 
-_CORNERS: weakref.WeakKeyDictionary[CreasePattern, np.ndarray] = weakref.WeakKeyDictionary()
+_FACE_CYCLES: weakref.WeakKeyDictionary[CreasePattern, np.ndarray] = weakref.WeakKeyDictionary()
 
 
 def face_cycles(cp: CreasePattern) -> np.ndarray:
     """``padded_cycles(cp.faces_vertices)``, built once per CP (read-only): the 3-D
     checks pose every face's corners on every probe."""
-    got = _CORNERS.get(cp)
+    got = _FACE_CYCLES.get(cp)
     if got is None:
         got = padded_cycles(cp.faces_vertices)
         got.setflags(write=False)
-        _CORNERS[cp] = got
+        _FACE_CYCLES[cp] = got
     return got
