@@ -71,3 +71,29 @@ def test_masks_on_a_3d_state_are_exact_and_the_cheap_mask_contains_them() -> Non
         if act.op in (Op.VALLEY, Op.MOUNTAIN):
             assert Level0Sim._on_open_line(env.task.cp, base, act, of), act
     assert any(table.action(r).op is Op.VALLEY for r in cand)
+
+
+def test_cheap_mask_of_a_3d_state_offers_only_the_op_that_swings_the_open_fold_s_way() -> None:
+    """On a 3-D state only the op that folds the open fold's paper its own way can continue
+    it (valley towards the viewer, mountain away), so the cheap mask drops the other one;
+    turning the model over swaps them. The exact valid set stays inside the candidates."""
+    env = _open_state_env()
+    opened = env.state.open_fold
+    table = action_table(env.space_spec.ops, env.task.cp.n_edges, env.space_spec.n_angles)
+    first_op = None
+    for turned in (False, True):
+        if turned:
+            _, _, _, _, info = env.step(env.encode_action({"op": "turn_over"}))
+            assert info["valid"] and env.state.open_fold is not None
+        state = env.state
+        valid = set(env.masker.valid_rows(env.task.cp, state).tolist())
+        cand = set(env.candidate_rows().tolist())
+        assert valid <= cand
+        vm_cand = {table.action(r).op for r in cand} & {Op.VALLEY, Op.MOUNTAIN}
+        vm_valid = {table.action(r).op for r in valid} & {Op.VALLEY, Op.MOUNTAIN}
+        assert len(vm_cand) == 1 and vm_valid == vm_cand  # the other angles are offered
+        if first_op is None:
+            first_op = vm_cand.pop()
+        else:
+            assert vm_cand == {Op.VALLEY, Op.MOUNTAIN} - {first_op}
+        assert state.open_fold.towards == opened.towards  # the model frame's swing

@@ -329,6 +329,7 @@ def _candidate_pass(
     is_open: bool,
     hinge: np.ndarray,
     on_line: np.ndarray,
+    open_vm: int,
 ) -> np.ndarray:
     """The candidate rows of one state (the rules of :meth:`CandidateMasker.rows`, which
     prepares the per-edge inputs) in one pass over the action table."""
@@ -344,7 +345,7 @@ def _candidate_pass(
             or (f == _PRECREASED_ONLY_ROW and rho[e] <= 0)
             or (is_open and not open_ok[r])
             or (is_open and f == _UNFOLD_ROW and not hinge[e])
-            or (is_open and vm_row[r] and not on_line[e])
+            or (is_open and vm_row[r] != 0 and (vm_row[r] != open_vm or not on_line[e]))
         ):
             cand[r] = False
     for k in range(len(line_rows)):
@@ -379,9 +380,10 @@ class CandidateMasker:
     * a scope-``all`` valley / mountain / precrease whose fold line clearly crosses a face
       (``line_cuts_face``; :func:`~fold_env.sim.linefold.lines_clearly_cut`);
     * on a 3-D state, anything but stop, turn_over, rotate, ``unfold`` of the open fold's
-      hinges and a valley / mountain seeded on the open fold's line (``not_flat``; the
-      line test here is looser than the simulator's, so it only drops actions the
-      simulator refuses).
+      hinges and a valley / mountain seeded on the open fold's line that swings paper the
+      open fold's way (valley towards the viewer, mountain away) (``not_flat``; the line
+      test here is looser than the simulator's, so it only drops actions the simulator
+      refuses).
 
     Every valid action is a candidate (the tests check this against the exact mask); a
     candidate may still be refused (layers, tears, compound completions). The rows are
@@ -405,18 +407,22 @@ class CandidateMasker:
         of = state.open_fold
         if of is None:
             hinge = on_line = not_folded  # unread: the kernel's 3-D rules are off
+            open_vm = 0
         else:
             not_folded = not_folded.copy()
             not_folded[of.hinges] = False  # unfolding the open fold's hinges is allowed
             hinge = np.zeros(cp.n_edges, dtype=bool)
             hinge[of.hinges] = True
             on_line = _on_open_line(cp, state)
+            # the one of valley / mountain that swings paper the open fold's way (valley
+            # towards the viewer; the simulator's own rule, exact)
+            open_vm = 1 if of.towards == (-1 if state.flipped else 1) else -1
         # every seed of the line rows tested at once, candidates or not
         cut = lines_clearly_cut(state, st["line_seeds"]) if len(st["line_all"]) else not_folded
         cand = _candidate_pass(
             st["ok"], st["edge"], st["family"], st["open_ok"], st["valley_mountain_row"],
             st["line_all"], st["line_inv"], cut, not_folded, alpha, rho,
-            of is not None, hinge, on_line,
+            of is not None, hinge, on_line, open_vm,
         )  # fmt: skip
         out = cand.nonzero()[0]
         out.setflags(write=False)
@@ -466,7 +472,6 @@ class CandidateMasker:
             "precrease": rows_of(Op.PRECREASE),
             "precreased_only": rows_of(*precreased),
             "line_all": rows_of(Op.VALLEY, Op.MOUNTAIN, Op.PRECREASE, scope_all=True),
-            "valley_mountain": rows_of(Op.VALLEY, Op.MOUNTAIN),
         }
         # per row: which of the three single-edge rules of rows() applies to it (the
         # op sets are disjoint), and whether it is a valley or mountain
@@ -475,8 +480,10 @@ class CandidateMasker:
         family[got["precrease"]] = _PRECREASE_ROW
         family[got["precreased_only"]] = _PRECREASED_ONLY_ROW
         got["family"] = family
-        vm_row = np.zeros(len(ok), dtype=np.bool_)
-        vm_row[got["valley_mountain"]] = True
+        # +1 valley, -1 mountain, 0 any other op
+        vm_row = np.zeros(len(ok), dtype=np.int8)
+        vm_row[rows_of(Op.VALLEY)] = 1
+        vm_row[rows_of(Op.MOUNTAIN)] = -1
         got["valley_mountain_row"] = vm_row
         seeds, inv = np.unique(edge.take(got["line_all"]), return_inverse=True)
         got["line_seeds"], got["line_inv"] = seeds, inv.reshape(-1)
