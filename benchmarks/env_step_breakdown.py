@@ -97,7 +97,9 @@ def main() -> None:
         by_op[op][1] += t
     for op, (c, t) in sorted(by_op.items(), key=lambda kv: -kv[1][1]):
         valid_c, valid_t = calls.get((op, True), (0, 0.0))
-        row(f"simulator: {op} (valid {valid_c:,}, {valid_t / max(t, 1e-12):.0%} of its time)", c, t)
+        each = f", {valid_t / valid_c * 1e3:.3f} ms each" if valid_c else ""
+        share = f"{valid_t / max(t, 1e-12):.0%}"
+        row(f"simulator: {op} (valid {valid_c:,}{each}, {share} of its time)", c, t)
     row("simulator, all calls", sum(c for c, _ in calls.values()), sim_total)
     row("observation + cheap mask (steps and resets)", obs_time[1], obs_time[0])
     row("rest (sampling, decoding, reward, wrappers)", n, wall - sim_total - obs_time[0])
