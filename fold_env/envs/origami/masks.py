@@ -381,9 +381,9 @@ class CandidateMasker:
       (``line_cuts_face``; :func:`~fold_env.sim.linefold.lines_clearly_cut`);
     * on a 3-D state, anything but stop, turn_over, rotate, ``unfold`` of the open fold's
       hinges and a valley / mountain seeded on the open fold's line that swings paper the
-      open fold's way (valley towards the viewer, mountain away) (``not_flat``; the line
-      test here is looser than the simulator's, so it only drops actions the simulator
-      refuses).
+      open fold's way, valley towards the viewer and mountain away (``not_flat``; the
+      line test here is looser than the simulator's, so it only drops actions the
+      simulator refuses).
 
     Every valid action is a candidate (the tests check this against the exact mask); a
     candidate may still be refused (layers, tears, compound completions). The rows are
