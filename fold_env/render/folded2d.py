@@ -36,7 +36,7 @@ def stacking_order(state: FoldState) -> list[int]:
     """Faces from the one farthest from the viewer to the nearest."""
     n = state.cp.n_faces
     below: list[set[int]] = [set() for _ in range(n)]  # below[f]: faces under f (viewer)
-    viewer = -1 if state.flipped else 1
+    viewer = state.viewer
     for (i, j), a in zip(state.pairs.tolist(), state.above.tolist(), strict=True):
         if a * viewer > 0:
             below[i].add(j)
@@ -59,7 +59,7 @@ def _view_faces(state: FoldState) -> tuple[np.ndarray, np.ndarray, list[int]]:
     and the painting order (see the module docstring)."""
     order = stacking_order(state)
     if state.is_flat:
-        return state.vertices_view, state.faces_orientation * (-1 if state.flipped else 1), order
+        return state.vertices_view, state.faces_orientation * state.viewer, order
     from ..sim.state import view_matrix3d
 
     of = state.open_fold

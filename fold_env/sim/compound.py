@@ -359,7 +359,7 @@ def _new_pair_preferences(
     fixed_below[hi[cross]] = True
     cross = moving[lo] & ~moving[hi]
     fixed_above[lo[cross]] = True
-    viewer = -1 if state.flipped else 1
+    viewer = state.viewer
     eps = 1e-12
     i, j = new_pairs[:, 0], new_pairs[:, 1]
     mi, mj = moving[i], moving[j]

@@ -359,7 +359,7 @@ def _find_line_op(
     ch = _StepChange.of(cp, state, target)
     if not ch.clean or not ch.moved.any():
         return None  # no line op moves faces that way (a compound op may)
-    viewer = -1 if state.flipped else 1
+    viewer = state.viewer
     simple = ch.changed == ch.cut  # a simple fold changes exactly its hinges
     ops: list[str] = []
     if simple and viewer in ch.towards:

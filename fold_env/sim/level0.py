@@ -203,7 +203,7 @@ class Level0Sim:
             towards = 1 if state.order_of(seed, other) > 0 else -1
             scope = "flap"
         else:
-            towards = _towards(state, act.op)
+            towards = line_fold_towards(state, act.op)
             if act.op is Op.PRECREASE and state.alpha[e] != 0.0:
                 return Reason.PRECONDITION, Attribution(
                     edges=(e,), message="precrease needs a flat seed edge"
@@ -442,14 +442,13 @@ class Level0Sim:
         u, d = u / norm, d / norm
         view = view_matrix(state.psi, state.flipped)
         n_m = view.T @ u  # u · (V x) = (Vᵀ u) · x
-        viewer = -1 if state.flipped else 1
-        towards = viewer if op in ("valley", "precrease") else -viewer
+        towards = state.viewer if op in ("valley", "precrease") else -state.viewer
         flap = None
         if scope == "flap":
             if flap_paper_point is not None:
                 seed = _paper_face_at(state.cp, np.asarray(flap_paper_point, dtype=float))
             elif flap_point is not None:
-                seed = _face_at(state, view.T @ np.asarray(flap_point, dtype=float), viewer)
+                seed = _face_at(state, view.T @ np.asarray(flap_point, dtype=float), state.viewer)
             else:
                 return self._invalid(
                     state,
@@ -599,11 +598,10 @@ def _seed_line(
     return n, d, seed, sides, int(sides[0][seed])
 
 
-def _towards(state: FoldState, op: Op) -> int:
+def line_fold_towards(state: FoldState, op: Op) -> int:
     """Where a token line fold swings its paper (model ±z): valley and precrease towards
     the viewer, mountain away."""
-    viewer = -1 if state.flipped else 1
-    return viewer if op in (Op.VALLEY, Op.PRECREASE) else -viewer
+    return state.viewer if op in (Op.VALLEY, Op.PRECREASE) else -state.viewer
 
 
 def _moves_as_open_fold(cp: CreasePattern, base: FoldState, act: FoldAction, of: OpenFold) -> bool:
@@ -615,7 +613,7 @@ def _moves_as_open_fold(cp: CreasePattern, base: FoldState, act: FoldAction, of:
     outline, _, _ = _edge_lists(cp)
     if outline[int(act.edge)]:  # type: ignore[arg-type]
         return False
-    towards = _towards(base, act.op)
+    towards = line_fold_towards(base, act.op)
     if towards != of.towards:
         return False
     n, d, seed, sides, moving_side = _seed_line(cp, base, act)

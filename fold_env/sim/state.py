@@ -412,6 +412,11 @@ class FoldState:
             _mark_layers_checked(new)
         return new
 
+    @property
+    def viewer(self) -> int:
+        """The model's ±z on the viewer's side: +1, or -1 once turned over."""
+        return -1 if self.flipped else 1
+
     # ------------------------------------------------------------------ 3-D
     @property
     def is_flat(self) -> bool:

@@ -53,7 +53,7 @@ from ...cp.pattern import CreasePattern
 from ...sim.actions import ANGLE_BINS, OPS, ROTATE_BINS, FoldAction, Op, Scope, Side, uses_slots
 from ...sim.completion import PRECREASED_ONLY_OPS
 from ...sim.kernels import kernel
-from ...sim.level0 import Level0Sim
+from ...sim.level0 import Level0Sim, line_fold_towards
 from ...sim.linefold import (
     LineFoldOutcome,
     line_through,
@@ -241,8 +241,7 @@ class MaskComputer:
         if side_now is None:
             side_now = sides[lkey] = side_of_faces(state, n, d)[0]
         seed = int(cp.edges_faces[e, 0 if act.side is Side.LEFT else 1])
-        viewer = -1 if state.flipped else 1
-        towards = -viewer if act.op is Op.MOUNTAIN else viewer
+        towards = line_fold_towards(state, act.op)
         scope = "flap" if act.scope is Scope.FLAP else "all"
         moving_side = int(side_now[seed])
         # scope=all takes every face on the moving side: no seed, no swing direction
@@ -414,9 +413,9 @@ class CandidateMasker:
             hinge = np.zeros(cp.n_edges, dtype=bool)
             hinge[of.hinges] = True
             on_line = _on_open_line(cp, state)
-            # the one of valley / mountain that swings paper the open fold's way (valley
-            # towards the viewer; the simulator's own rule, exact)
-            open_vm = 1 if of.towards == (-1 if state.flipped else 1) else -1
+            # the one of valley / mountain that swings paper the open fold's way (the
+            # simulator's own rule, so exact)
+            open_vm = 1 if line_fold_towards(state, Op.VALLEY) == of.towards else -1
         # every seed of the line rows tested at once, candidates or not
         cut = lines_clearly_cut(state, st["line_seeds"]) if len(st["line_all"]) else not_folded
         cand = _candidate_pass(
