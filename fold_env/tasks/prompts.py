@@ -20,7 +20,6 @@ from dataclasses import dataclass
 
 from .build import instance_id
 from .registry import all_categories
-from .suite import instance_split
 from .symmetry import SYMMETRY_NAMES
 from .types import Category, Setting
 
@@ -107,26 +106,28 @@ def _rank(prompt_id: str) -> bytes:
     return hashlib.sha256(f"{PROMPT_SEED}:{prompt_id}".encode()).digest()
 
 
-def _all_test_phrasings(categories: Iterable[Category]) -> list[Prompt]:
+def _phrasings(splits, names) -> list[Prompt]:
     out = []
-    for cat in categories:
-        for setting in cat.settings():
-            for g in SYMMETRY_NAMES:
-                if instance_split(cat, setting, g) != "train":
-                    out.extend(instance_prompts(cat, setting, g))
+    for name in names:
+        for iid in splits.get(name, ()):
+            from .suite import parse_instance_id
+
+            cat, setting, g = parse_instance_id(iid)
+            out.extend(instance_prompts(cat, setting, g))
     return out
 
 
-def test_prompts(n: int = N_TEST_PROMPTS) -> list[Prompt]:
-    """The test prompts: ``n`` phrasings of test and OOD instances, in seeded order.
-
-    Fewer are returned only if the suite has fewer test phrasings than ``n``.
-    """
-    pool = _all_test_phrasings(all_categories())
+def test_prompts(splits, n: int = N_TEST_PROMPTS) -> list[Prompt]:
+    pool = _phrasings(splits, ("test_iid", "test_ood"))
     pool.sort(key=lambda p: _rank(p.id))
     return pool[:n]
 
 
-def validation_prompts(n: int = N_VAL_PROMPTS) -> list[Prompt]:
-    """The validation subset: the first ``n`` test prompts."""
-    return test_prompts()[:n]
+def validation_prompts(splits, n: int = N_VAL_PROMPTS) -> list[Prompt]:
+    pool = _phrasings(splits, ("val",))
+    pool.sort(key=lambda p: _rank(p.id))
+    return pool[:n]
+
+
+def training_prompts(splits) -> list[Prompt]:
+    return _phrasings(splits, ("train",))

@@ -1,19 +1,19 @@
 """The OrigamiCode suite: every instance id, its split, and building instances on demand.
 
 An instance id is ``category/setting/symmetry`` (:func:`~fold_env.tasks.build.instance_id`).
-Ids follow from the registry alone (settings × the 8 symmetries), so listing and splitting
-need no folding; :func:`get_instance` builds (replays and grounds) one on first use and
-keeps it for the process.
+Ids follow from the registry alone (settings × the 8 symmetries); :func:`get_instance`
+builds (replays and grounds) one on first use and keeps it for the process.
 
-Splits (SPEC §6): an instance with an OOD parameter value is in ``test_ood``; every other
-instance is ``train`` or ``test`` (80/20), decided by a seeded hash of its id, so the split
-of an id never depends on which other categories exist. The split files under
-``fold_env/data/origamicode/`` record the membership of each released version.
+Splits (SPEC §6) are by crease pattern, never by id: instances whose CP geometry agrees up
+to the square's 8 symmetries share one split (:mod:`.splits` assigns them from the
+instances' CP hashes), and ``test_ood`` holds the categories' structural holdouts
+(:meth:`Category.is_ood`). Computing a split needs every instance built, so the
+membership is read from the current release file (:mod:`.release`), which records it with
+the hashes it was computed from.
 """
 
 from __future__ import annotations
 
-import hashlib
 from functools import lru_cache
 
 from .build import build_instance, instance_id
@@ -23,31 +23,34 @@ from .types import Category, TaskInstance
 
 __all__ = [
     "SPLITS",
-    "SPLIT_SEED",
     "get_instance",
     "instance_split",
     "list_instances",
     "parse_instance_id",
 ]
 
-#: The split names: IID train and test, and the OOD crease-pattern holdout.
-SPLITS = ("train", "test", "test_ood")
-#: The seed of the IID train/test draw (changing it is a new split version).
-SPLIT_SEED = 20260
-TEST_FRACTION = 0.2
+#: The split names: training, validation (instances of its own, for tuning), the IID test
+#: (unseen settings of crease structures seen in train) and the structural OOD test.
+SPLITS = ("train", "val", "test_iid", "test_ood")
 
 
-def _unit(text: str, seed: int) -> float:
-    h = hashlib.sha256(f"{seed}:{text}".encode()).digest()
-    return int.from_bytes(h[:8], "big") / 2.0**64
+def _membership() -> dict[str, str]:
+    from .release import release_membership  # the release imports this module
+
+    return release_membership()
 
 
-def instance_split(category: Category, setting: dict, symmetry: str) -> str:
-    """``train``, ``test`` or ``test_ood`` for one instance."""
-    if category.is_ood(setting):
-        return "test_ood"
-    iid = instance_id(category.name, setting, symmetry)
-    return "test" if _unit(iid, SPLIT_SEED) < TEST_FRACTION else "train"
+def instance_split(iid: str) -> str:
+    """The split of one instance id in the current release (``KeyError`` if it has none:
+    an unknown id, or a pending category's)."""
+    try:
+        return _membership()[iid]
+    except KeyError:
+        raise KeyError(f"instance {iid!r} is not in the current OrigamiCode release") from None
+
+
+def _category_ids(cat: Category) -> list[str]:
+    return [instance_id(cat.name, s, g) for s in cat.settings() for g in SYMMETRY_NAMES]
 
 
 def list_instances(
@@ -56,24 +59,23 @@ def list_instances(
     """Instance ids in suite order (category, setting, symmetry), filtered.
 
     A pending category (not in the suite, see ``registry.PENDING_MODULES``) is listed only
-    when it is named by ``category``: its instances can be verified, but they are not part
-    of the benchmark.
+    when it is named by ``category`` and no split is asked: its instances can be verified,
+    but they are not part of the benchmark.
     """
     if split is not None and split not in SPLITS:
         raise ValueError(f"unknown split {split!r}; expected one of {SPLITS}")
-    out = []
     cats = all_categories()
     if category is not None and category not in {c.name for c in cats}:
         cats = (get_category(category),)  # pending, or KeyError naming the known ones
+    member = _membership() if split is not None else {}
+    out = []
     for cat in cats:
         if category is not None and cat.name != category:
             continue
         if tier is not None and cat.tier != tier:
             continue
-        for setting in cat.settings():
-            for g in SYMMETRY_NAMES:
-                if split is None or instance_split(cat, setting, g) == split:
-                    out.append(instance_id(cat.name, setting, g))
+        ids = _category_ids(cat)
+        out.extend(ids if split is None else [i for i in ids if member.get(i) == split])
     return out
 
 

@@ -18,6 +18,7 @@ from collections import Counter
 from pathlib import Path
 
 from fold_env.dataengine.engine import DataConfig, generate
+from fold_env.tasks.suite import SPLITS
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -32,7 +33,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     g.add_argument("out", help="dataset directory")
     g.add_argument("--transitions", type=int, default=DataConfig.target_transitions)
     g.add_argument("--seed", type=int, default=0)
-    g.add_argument("--split", default="train", choices=["train", "test", "test_ood"])
+    g.add_argument("--split", default="train", choices=list(SPLITS))
     g.add_argument(
         "--shard-size", type=int, default=DataConfig.instances_per_shard, help="instances per shard"
     )
