@@ -15,8 +15,12 @@ folding) reaches ``target_transitions``; they are cut into shards of at most
 
 **Shard.** For each instance: build it (replay + ground), then for every expert step k
 record the expert transition (s_k, a_k) and every perturbation of
-:func:`~fold_env.dataengine.perturb.perturbations`, each labelled by
-:meth:`Level0Sim.step` (valid, reason, attribution, affected-edge mask, next state).
+:func:`~fold_env.dataengine.perturb.perturbations` (at s_k, or at the result of its prefix
+action when that is valid), each labelled by :meth:`Level0Sim.step`: valid, reason,
+attribution, the affected-edge mask (all false on invalid rows: an invalid step changes
+nothing), the next state, and derived from them the per-edge ``violation`` target of an
+invalid row (:func:`violation_target`) and the ``noop`` flag of a valid row that changes
+nothing. The columns are listed in :mod:`fold_env.dataengine.schema`.
 
 **Deterministic, resumable, parallel.** Every random choice is seeded by (seed, instance,
 step, kind), so a shard's bytes do not depend on which process made it or when; a shard
@@ -40,6 +44,7 @@ from typing import Any
 import numpy as np
 
 from ..cp.io.atomic import atomic_write_bytes, atomic_write_text
+from ..cp.pattern import CreasePattern
 from ..sim.actions import FoldAction
 from ..sim.level0 import Level0Sim
 from ..sim.reasons import Reason
@@ -47,10 +52,19 @@ from ..tasks.build import TaskBuildError
 from ..tasks.registry import get_category
 from ..tasks.suite import get_instance, list_instances, parse_instance_id
 from .perturb import KINDS, perturbations, rng_for
+from .schema import FORMAT_VERSION
 
-__all__ = ["FORMAT_VERSION", "REASONS", "DataConfig", "generate", "make_plan", "make_shard"]
+__all__ = [
+    "FORMAT_VERSION",
+    "KIND_NAMES",
+    "REASONS",
+    "DataConfig",
+    "generate",
+    "make_plan",
+    "make_shard",
+    "violation_target",
+]
 
-FORMAT_VERSION = 1
 #: Reason codes by index, as stored in the shards' ``reason`` column.
 REASONS: tuple[str, ...] = tuple(r.value for r in Reason)
 #: Transition kinds by index, as stored in the ``kind`` column (0 = expert).
@@ -78,19 +92,23 @@ class DataConfig:
 #: angle slot a ``wrong_angle`` perturbation changes (see ``perturb.perturbations``).
 _NO_EDGE_OPS = frozenset({"turn_over", "rotate", "stop"})
 _ANGLE_OPS = frozenset({"valley", "mountain", "precrease"})
+_PARTIAL_OPS = frozenset({"valley", "mountain"})
 
 
 def _expected(iid: str) -> int:
     """Transitions an instance is expected to give, from its line program alone (no
-    folding): the expert step, the edge kinds (wrong edge, near edge, side, scope, op) for
-    steps with a seed edge, ``wrong_angle`` for line folds, skip and swap before the last
-    step. An estimate: grounding may split a step, and a kind may find nothing to change."""
+    folding): the expert step, the edge kinds (wrong edge, near edge, side, scope, op,
+    outline edge) for steps with a seed edge, ``wrong_angle`` for line folds, skip and swap
+    before the last step, and ``after_partial`` for a valley or mountain before it. An
+    estimate: grounding may split a step, a kind may find nothing to change, and a prefix
+    may be invalid."""
     cat, setting, _ = parse_instance_id(iid)
     ops = [step.op for step in cat.program(setting)]
     total = 0
     for k, op in enumerate(ops):
-        total += 1 + (0 if op in _NO_EDGE_OPS else 5) + (op in _ANGLE_OPS)
-        total += 2 if k + 1 < len(ops) else 0
+        total += 1 + (0 if op in _NO_EDGE_OPS else 6) + (op in _ANGLE_OPS)
+        if k + 1 < len(ops):
+            total += 2 + (op in _PARTIAL_OPS)
     return total
 
 
@@ -170,8 +188,37 @@ def make_plan(config: DataConfig) -> list[list[str]]:
 
 
 # ----------------------------------------------------------------------------- shards
+def violation_target(cp: CreasePattern, attribution: dict[str, Any]) -> np.ndarray:
+    """Per CP edge, whether an invalid step's attribution localizes its failure there.
+
+    The target of the world model's violation head ĉ (SPEC §7): the edges the attribution
+    names, every edge of a face it names, and every edge incident to a vertex it names.
+    A failure attributed to faces (a crossed face, a layer conflict) or vertices (where a
+    completion got stuck) is so localized on edges, the elements the model predicts on.
+    ``attribution`` is a step result's ``info["attribution"]``; empty gives all false."""
+    out = np.zeros(cp.n_edges, dtype=bool)
+    edges = attribution["edges"]
+    if len(edges):
+        out[np.asarray(edges, dtype=np.int64)] = True
+    if len(attribution["faces"]):
+        faces_edges = cp.faces_edges
+        for f in attribution["faces"]:
+            out[faces_edges[int(f)]] = True
+    if len(attribution["vertices"]):
+        vertices_edges = cp.vertices_edges
+        for v in attribution["vertices"]:
+            out[vertices_edges[int(v)]] = True
+    return out
+
+
+#: A missing prefix in the ``prefix`` column.
+_NO_PREFIX = [-1] * 5
+
+
 class _Columns:
-    """Growing columns of one shard; variable-length fields in CSR form (values + offsets)."""
+    """Growing columns of one shard; variable-length fields in CSR form (values + offsets).
+
+    The columns and their meaning: :mod:`fold_env.dataengine.schema`."""
 
     def __init__(self) -> None:
         self.scalar: dict[str, list[Any]] = {
@@ -181,13 +228,16 @@ class _Columns:
                 "step",
                 "kind",
                 "action",
+                "prefix",
                 "valid",
+                "noop",
                 "reason",
                 "psi",
                 "flipped",
                 "t",
                 "next_psi",
                 "next_flipped",
+                "next_t",
             )
         }
         self.ragged: dict[str, list[np.ndarray]] = {
@@ -198,31 +248,49 @@ class _Columns:
                 "next_alpha",
                 "next_rho",
                 "mask",
+                "violation",
                 "attr_vertices",
                 "attr_edges",
                 "attr_faces",
             )
         }
 
-    def add(self, inst_idx: int, k: int, kind: int, state: Any, action: FoldAction, r: Any) -> None:
+    def add(
+        self,
+        inst_idx: int,
+        k: int,
+        kind: int,
+        state: Any,
+        action: FoldAction,
+        r: Any,
+        *,
+        prefix: FoldAction | None,
+        noop: bool,
+        violation: np.ndarray,
+    ) -> None:
         s = self.scalar
+        nxt = r.next_state
         s["instance"].append(inst_idx)
         s["step"].append(k)
         s["kind"].append(kind)
         s["action"].append(action.to_vector())
+        s["prefix"].append(_NO_PREFIX if prefix is None else prefix.to_vector())
         s["valid"].append(bool(r.valid))
+        s["noop"].append(noop)
         s["reason"].append(REASONS.index(r.reason.value))
         s["psi"].append(state.psi)
         s["flipped"].append(bool(state.flipped))
         s["t"].append(state.t)
-        s["next_psi"].append(r.next_state.psi)
-        s["next_flipped"].append(bool(r.next_state.flipped))
+        s["next_psi"].append(nxt.psi)
+        s["next_flipped"].append(bool(nxt.flipped))
+        s["next_t"].append(nxt.t)
         g = self.ragged
         g["alpha"].append(state.alpha.astype(np.float32))
         g["rho"].append(state.rho.astype(np.float32))
-        g["next_alpha"].append(r.next_state.alpha.astype(np.float32))
-        g["next_rho"].append(r.next_state.rho.astype(np.float32))
+        g["next_alpha"].append(nxt.alpha.astype(np.float32))
+        g["next_rho"].append(nxt.rho.astype(np.float32))
         g["mask"].append(np.asarray(r.mask, dtype=bool))
+        g["violation"].append(violation)
         att = r.info["attribution"]
         g["attr_vertices"].append(np.asarray(att["vertices"], dtype=np.int32))
         g["attr_edges"].append(np.asarray(att["edges"], dtype=np.int32))
@@ -230,9 +298,17 @@ class _Columns:
 
     def arrays(self) -> dict[str, np.ndarray]:
         out: dict[str, np.ndarray] = {}
-        dtypes = {"action": np.int32, "valid": bool, "flipped": bool, "next_flipped": bool}
+        dtypes = {
+            "action": np.int32,
+            "prefix": np.int32,
+            "valid": bool,
+            "noop": bool,
+            "flipped": bool,
+            "next_flipped": bool,
+        }
         for k, v in self.scalar.items():
-            out[k] = np.asarray(v, dtype=dtypes.get(k, np.int32))
+            arr = np.asarray(v, dtype=dtypes.get(k, np.int32))
+            out[k] = arr.reshape(-1, 5) if k in ("action", "prefix") else arr
         for k, parts in self.ragged.items():
             lengths = np.array([len(p) for p in parts], dtype=np.int64)
             out[f"{k}_offsets"] = np.concatenate([[0], np.cumsum(lengths)])
@@ -253,8 +329,61 @@ def _expert_result(sim: Level0Sim, state: Any, nxt: Any) -> Any:
     return sim._valid(state, nxt, None, time.perf_counter())
 
 
+def _bump(stats: dict[str, int], key: str, n: int = 1) -> None:
+    stats[key] = stats.get(key, 0) + n
+
+
+def _record(
+    cols: _Columns,
+    stats: dict[str, int],
+    cp: CreasePattern,
+    inst_idx: int,
+    k: int,
+    kind: str,
+    state: Any,
+    action: FoldAction,
+    r: Any,
+    prefix: FoldAction | None,
+    noop: bool,
+) -> None:
+    """Add one labelled row (its violation target derived here) and count it."""
+    if r.valid:
+        violation = np.zeros(cp.n_edges, dtype=bool)
+    else:
+        violation = violation_target(cp, r.info["attribution"])
+        _bump(stats, "violation:rows")
+        _bump(stats, "violation:edges", int(np.count_nonzero(violation)))
+        if not violation.any():
+            _bump(stats, f"violation:empty:{r.reason.value}")
+    cols.add(
+        inst_idx,
+        k,
+        KIND_NAMES.index(kind),
+        state,
+        action,
+        r,
+        prefix=prefix,
+        noop=noop,
+        violation=violation,
+    )
+    if kind == "expert":
+        _bump(stats, "expert")
+    else:
+        _bump(stats, f"{kind}:{'valid' if r.valid else 'invalid'}")
+    if noop:
+        _bump(stats, f"{kind}:noop")
+    _bump(stats, f"reason:{r.reason.value}")
+
+
 def make_shard(ids: list[str], seed: int) -> tuple[bytes, int, dict[str, int]]:
-    """The shard's ``.npz`` bytes, its transition count and counts per kind/validity."""
+    """The shard's ``.npz`` bytes, its transition count and its counts.
+
+    Counts (summed over shards into the manifest and the report): ``expert``;
+    ``KIND:valid`` / ``KIND:invalid`` per perturbation kind; ``reason:REASON``;
+    ``KIND:noop`` (expert included); ``violation:rows`` (invalid rows),
+    ``violation:edges`` (their violation-target edges, summed) and
+    ``violation:empty:REASON`` (invalid rows whose attribution names nothing, so whose
+    target is empty); ``build_failed``."""
     sim = Level0Sim()
     cols = _Columns()
     cps: dict[str, list[np.ndarray]] = {"coords": [], "edges": [], "assign": [], "faces": []}
@@ -264,7 +393,7 @@ def make_shard(ids: list[str], seed: int) -> tuple[bytes, int, dict[str, int]]:
         try:
             inst = get_instance(iid)
         except TaskBuildError:
-            stats["build_failed"] = stats.get("build_failed", 0) + 1
+            _bump(stats, "build_failed")
             continue
         idx = len(kept_ids)
         kept_ids.append(iid)
@@ -280,6 +409,15 @@ def make_shard(ids: list[str], seed: int) -> tuple[bytes, int, dict[str, int]]:
         # a perturbation may coincide with an expert action. Step is deterministic, so a
         # repeated (state, action) is looked up, not re-run.
         memo: dict[tuple[int, FoldAction], Any] = {}
+        # Canonical keys without the step counter (``noop``), by state object; the states
+        # are kept alive alongside, so an id is never reused while it is in the table.
+        keys: dict[int, tuple[Any, bytes]] = {}
+
+        def key0(state: Any, keys: dict = keys) -> bytes:
+            got = keys.get(id(state))
+            if got is None:
+                got = keys[id(state)] = (state, state.evolve(t=0).key)
+            return got[1]
 
         def step(k: int, state: Any, action: FoldAction, memo: dict = memo, cp: Any = cp) -> Any:
             key = (k, action)
@@ -292,25 +430,18 @@ def make_shard(ids: list[str], seed: int) -> tuple[bytes, int, dict[str, int]]:
             s = inst.states[k]
             r = _expert_result(sim, s, inst.states[k + 1])
             memo[(k, a)] = r
-            cols.add(idx, k, 0, s, a, r)
-            stats["expert"] = stats.get("expert", 0) + 1
-            stats[f"reason:{r.reason.value}"] = stats.get(f"reason:{r.reason.value}", 0) + 1
-            for kind, b, at_next in perturbations(cp, acts, k, seed=seed, instance=iid):
-                base = s
-                if at_next:
-                    first = step(k, s, acts[k + 1])
-                    if not first.valid:
-                        continue
+            rows = [("expert", s, a, r, None)]
+            for kind, b, prefix in perturbations(cp, acts, k, seed=seed, instance=iid):
+                if prefix is None:
+                    rows.append((kind, s, b, step(k, s, b), None))
+                    continue
+                first = step(k, s, prefix)
+                if first.valid:  # else the row's state does not exist: no row
                     base = first.next_state
-                    rb = sim.step(cp, base, b)
-                else:
-                    rb = step(k, s, b)
-                cols.add(idx, k, KIND_NAMES.index(kind), base, b, rb)
-                for key in (
-                    f"{kind}:{'valid' if rb.valid else 'invalid'}",
-                    f"reason:{rb.reason.value}",
-                ):
-                    stats[key] = stats.get(key, 0) + 1
+                    rows.append((kind, base, b, sim.step(cp, base, b), prefix))
+            for kind, base, b, rb, prefix in rows:
+                noop = bool(rb.valid) and key0(rb.next_state) == key0(base)
+                _record(cols, stats, cp, idx, k, kind, base, b, rb, prefix, noop)
     arrays = cols.arrays()
     arrays["instance_ids"] = np.array(kept_ids, dtype=np.str_)
     for name, parts in cps.items():
@@ -366,6 +497,11 @@ def generate(
     }
     if mpath.exists():
         old = json.loads(mpath.read_text())
+        if old.get("format") != FORMAT_VERSION:
+            raise ValueError(
+                f"{out} holds a dataset of format {old.get('format')} (this engine writes "
+                f"format {FORMAT_VERSION}); use a new directory"
+            )
         if old.get("config") != manifest["config"] or old.get("plan") != plan:
             raise ValueError(
                 f"{out} holds a dataset made with another config or plan; use a new directory"

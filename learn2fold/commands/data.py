@@ -4,7 +4,10 @@ Make (or finish) a data-engine dataset in the directory OUT: expert transitions 
 training programs plus counterfactual perturbations, each labelled by Level-0
 (:mod:`fold_env.dataengine.engine`). Running it again on the same directory with the
 same options makes only the missing shards (resumable); another config in a used
-directory is refused (exit 2). ``data stats OUT`` prints the per-kind validity and reasons.
+directory is refused (exit 2). ``data stats OUT`` prints per kind the validity and the
+valid no-ops (``noop``: the step changes nothing), per reason the counts, and the size of
+the per-edge violation target on invalid rows, with the invalid rows whose attribution
+names nothing (an empty target).
 
 Exit status: 0 done, 2 bad input.
 """
@@ -42,7 +45,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     g.add_argument("--backend", choices=["process", "ray"], default="process")
     g.add_argument("--no-progress", action="store_true")
     g.set_defaults(run=run_generate)
-    s = dsub.add_parser("stats", help="validity and reasons per perturbation kind")
+    s = dsub.add_parser("stats", help="validity, no-ops, reasons and violation targets per kind")
     s.add_argument("out", help="dataset directory")
     s.add_argument("--json", action="store_true")
     s.set_defaults(run=run_stats)
@@ -86,7 +89,12 @@ def run_generate(args: argparse.Namespace) -> int:
 
 
 def run_stats(args: argparse.Namespace) -> int:
+    """Per kind: rows, valid share and no-ops; per reason: rows and the invalid rows whose
+    violation target is empty (the attribution named nothing); the violation target's
+    size on invalid rows."""
     import numpy as np
+
+    from fold_env.dataengine.schema import FORMAT_VERSION
 
     root = Path(args.out)
     mpath = root / "manifest.json"
@@ -94,26 +102,65 @@ def run_stats(args: argparse.Namespace) -> int:
         print(f"learn2fold data stats: error: {root} has no manifest.json", file=sys.stderr)
         return 2
     manifest = json.loads(mpath.read_text())
+    if manifest.get("format") != FORMAT_VERSION:
+        print(
+            f"learn2fold data stats: error: {root} is a dataset of format "
+            f"{manifest.get('format')}; this version reads format {FORMAT_VERSION}",
+            file=sys.stderr,
+        )
+        return 2
     kinds, reasons = manifest["kinds"], manifest["reasons"]
     per_kind: dict[str, Counter] = {k: Counter() for k in kinds}
     reason_hist: Counter = Counter()
+    empty: Counter = Counter()
+    sizes: list[np.ndarray] = []
+    fractions: list[np.ndarray] = []
     for name in sorted(manifest["shards"]):
         with np.load(root / name, allow_pickle=False) as z:
-            for kind, valid, reason in zip(z["kind"], z["valid"], z["reason"], strict=True):
-                per_kind[kinds[kind]]["valid" if valid else "invalid"] += 1
-                reason_hist[reasons[reason]] += 1
+            kind, valid, reason, noop = z["kind"], z["valid"], z["reason"], z["noop"]
+            off = z["violation_offsets"]
+            csum = np.concatenate([[0], np.cumsum(z["violation"], dtype=np.int64)])
+            n_true = csum[off[1:]] - csum[off[:-1]]
+            n_edges = np.diff(off)
+        for k, v, r, o in zip(kind, valid, reason, noop, strict=True):
+            c = per_kind[kinds[k]]
+            c["valid" if v else "invalid"] += 1
+            c["noop"] += bool(o)
+            reason_hist[reasons[r]] += 1
+        invalid = ~valid
+        for r in reason[invalid & (n_true == 0)]:
+            empty[reasons[r]] += 1
+        sizes.append(n_true[invalid])
+        fractions.append(n_true[invalid] / np.maximum(n_edges[invalid], 1))
+    size = np.concatenate(sizes) if sizes else np.zeros(0)
+    frac = np.concatenate(fractions) if fractions else np.zeros(0)
     out = {
-        "transitions": sum(sum(c.values()) for c in per_kind.values()),
-        "kinds": {k: dict(c) for k, c in per_kind.items() if c},
+        "transitions": sum(c["valid"] + c["invalid"] for c in per_kind.values()),
+        "noop": sum(c["noop"] for c in per_kind.values()),
+        "kinds": {k: dict(c) for k, c in per_kind.items() if c["valid"] + c["invalid"]},
         "reasons": dict(reason_hist.most_common()),
+        "violation": {
+            "invalid_rows": len(size),
+            "empty": dict(empty.most_common()),
+            "mean_edges": float(size.mean()) if len(size) else 0.0,
+            "median_edges": float(np.median(size)) if len(size) else 0.0,
+            "mean_fraction": float(frac.mean()) if len(frac) else 0.0,
+        },
     }
     if args.json:
         print(json.dumps(out, indent=2))
         return 0
-    print(f"{out['transitions']} transitions")
+    print(f"{out['transitions']} transitions, {out['noop']} valid no-ops")
     for k, c in out["kinds"].items():
         n = c.get("valid", 0) + c.get("invalid", 0)
-        print(f"  {k:<12} {n:>7}  valid {c.get('valid', 0) / n:6.1%}")
+        print(f"  {k:<14} {n:>7}  valid {c.get('valid', 0) / n:6.1%}  no-op {c.get('noop', 0):>6}")
     for r, n in out["reasons"].items():
         print(f"  reason {r:<18} {n:>7}")
+    vio = out["violation"]
+    print(
+        f"violation target on {vio['invalid_rows']} invalid rows: mean {vio['mean_edges']:.1f} "
+        f"edges (median {vio['median_edges']:.0f}, {vio['mean_fraction']:.1%} of the CP's); "
+        f"empty on {sum(vio['empty'].values())}"
+        + "".join(f", {r} {n}" for r, n in vio["empty"].items())
+    )
     return 0
