@@ -2,6 +2,7 @@
 
     python benchmarks/origamicode.py verify [--workers 2] [--log L.jsonl [--resume | --from-log]] [--write]
     python benchmarks/origamicode.py data [--workers 2] [--transitions 76000] [--write]
+    python benchmarks/origamicode.py audit [--workers 2] [--write]
 
 ``verify`` builds and replays every instance of the suite (as ``learn2fold tasks verify``
 does on a sample in CI) and writes ``docs/dataset.md``'s suite tables (per category and
@@ -10,6 +11,13 @@ tier: instances, valid, distinct sequences, steps per program, ops used, build t
 dataset into a temporary directory (fresh: nothing reused), times it, and writes the
 per-kind validity and reasons tables into ``docs/dataset.md`` and the time into
 ``docs/benchmarks.md`` (target: 76,000 transitions in ≤ 5 minutes on the 2-core machine).
+``audit`` checks the release's claims without trusting its hashes: it rebuilds every
+instance, hashes its crease pattern's geometry up to the 8 symmetries with code of its own
+(edge segments by their rounded end points, not the release's canonical form), and counts
+evaluation instances that share geometry with train, patterns shared by two categories,
+validation instances among the test prompts' instances, test prompt texts among the
+training prompts, and test_ood instances whose token program some train instance has;
+it writes the counts to ``docs/dataset.md``.
 """
 
 from __future__ import annotations
@@ -33,7 +41,7 @@ from benchmarks.report import write_section
 from fold_env.cp.io.atomic import atomic_write_text
 from fold_env.dataengine.engine import DataConfig, generate
 from fold_env.tasks import all_categories, list_instances
-from fold_env.tasks.prompts import test_prompts
+from fold_env.tasks.release import load_prompts, load_release
 from fold_env.tasks.verify import InstanceReport, verify_suite
 
 DATASET_DOC = Path(__file__).resolve().parents[1] / "docs" / "dataset.md"
@@ -137,7 +145,8 @@ def run_verify(args: argparse.Namespace) -> int:
         t["distinct"] += len(keys)
     failed = [r for r in reps if not r.ok]
     distinct = len({r.key for r in reps if r.ok})
-    prompts = test_prompts()
+    prompts = load_prompts("test")
+    n_val = len(load_prompts("val"))
     body = (
         "| category | tier | final | instances | valid | distinct | OOD | steps min–max (mean) "
         "| ops | median build+verify ms |\n|---|---|---|---|---|---|---|---|---|---|\n"
@@ -156,7 +165,7 @@ def run_verify(args: argparse.Namespace) -> int:
         + f"\n\nTotal: {len(reps)} instances, {len(reps) - len(failed)} valid, {distinct} "
         f"distinct (canonical CP, token program) sequences, "
         f"{len(reps) - len(failed) - distinct} duplicates removed; {len(prompts)} test prompts "
-        f"(target 3,840), {min(1150, len(prompts))} validation prompts.\n"
+        f"(target 3,840), {n_val} validation prompts.\n"
         + "".join(f"\n- FAIL `{r.id}`: {r.reason}: {r.message}" for r in failed[:30])
         + (
             f"\n\n{missing} of the {population} instances have no record in the log yet "
@@ -230,24 +239,36 @@ def run_data(args: argparse.Namespace) -> int:
         stats = rep.stats
     kinds: dict[str, Counter] = defaultdict(Counter)
     reasons: Counter = Counter()
+    empty: Counter = Counter()  # invalid rows whose attribution names nothing, by reason
     for key, n in stats.items():
         if key == "expert":
             kinds["expert"]["valid"] += n
         elif key.startswith("reason:"):
             reasons[key.removeprefix("reason:")] += n
+        elif key.startswith("violation:empty:"):
+            empty[key.removeprefix("violation:empty:")] += n
+        elif key.startswith("violation:"):
+            continue  # rows and edges: the summary line below
         elif ":" in key:
-            kind, verdict = key.split(":")
+            kind, verdict = key.split(":")  # verdict: valid, invalid or noop
             kinds[kind][verdict] += n
+    invalid_rows = stats.get("violation:rows", 0)
     body = (
-        "| kind | transitions | valid | invalid | valid share |\n|---|---|---|---|---|\n"
+        "| kind | transitions | valid | invalid | valid share | valid no-ops |\n"
+        "|---|---|---|---|---|---|\n"
         + "\n".join(
             f"| {k} | {c['valid'] + c['invalid']} | {c['valid']} | {c['invalid']} | "
-            f"{c['valid'] / max(1, c['valid'] + c['invalid']):.1%} |"
+            f"{c['valid'] / max(1, c['valid'] + c['invalid']):.1%} | {c['noop']} |"
             for k, c in kinds.items()
         )
         + "\n\n| reason | transitions |\n|---|---|\n"
         + "\n".join(f"| {r} | {n} |" for r, n in reasons.most_common())
-        + f"\n\n{rep.transitions} transitions in {rep.shards} shards (seed {config.seed})."
+        + f"\n\n{rep.transitions} transitions in {rep.shards} shards (seed {config.seed}). "
+        f"Violation target on the {invalid_rows} invalid rows: "
+        f"{stats.get('violation:edges', 0) / max(1, invalid_rows):.1f} edges on average; "
+        f"empty (the attribution names nothing) on {sum(empty.values())}"
+        + "".join(f", {r} {n}" for r, n in empty.most_common())
+        + "."
     )
     print(body)
     print(
@@ -276,6 +297,155 @@ def run_data(args: argparse.Namespace) -> int:
     return 0
 
 
+# The square's 8 symmetries, written out here (not taken from the package) so that the
+# audit shares no code with the hashes it checks.
+_D4 = [
+    np.array(m, dtype=float)
+    for m in (
+        [[1, 0], [0, 1]],
+        [[0, -1], [1, 0]],
+        [[-1, 0], [0, -1]],
+        [[0, 1], [-1, 0]],
+        [[-1, 0], [0, 1]],
+        [[1, 0], [0, -1]],
+        [[0, 1], [1, 0]],
+        [[0, -1], [-1, 0]],
+    )
+]
+
+
+def _segments_hash(coords: np.ndarray, edges: np.ndarray) -> str:
+    """The smallest hash over the 8 symmetries of the sorted list of edge segments, each
+    an (end point, end point) pair rounded to 7 decimals of the sheet's size."""
+    import hashlib
+
+    lo, hi = coords.min(axis=0), coords.max(axis=0)
+    centre, size = (lo + hi) / 2, float((hi - lo).max())
+    best = None
+    for m in _D4:
+        q = np.round(((coords - centre) @ m.T) / size, 7) + 0.0
+        segs = sorted(tuple(sorted((tuple(q[u]), tuple(q[v])))) for u, v in edges.tolist())
+        h = hashlib.sha256(repr(segs).encode()).hexdigest()
+        best = h if best is None or h < best else best
+    return best or ""
+
+
+def _audit_setting(ids: list[str]) -> list[dict]:
+    from fold_env.tasks import get_instance
+
+    out = []
+    for iid in ids:
+        inst = get_instance(iid)
+        out.append(
+            {
+                "id": iid,
+                "category": inst.category,
+                "geometry": _segments_hash(
+                    np.asarray(inst.cp.vertices_coords, float),
+                    np.asarray(inst.cp.edges_vertices, int),
+                ),
+                "program": " | ".join(a.to_text() for a in inst.actions),
+            }
+        )
+    return out
+
+
+def run_audit(args: argparse.Namespace) -> int:
+    from concurrent.futures import ProcessPoolExecutor
+
+    release = load_release()
+    split = {r["id"]: r["split"] for r in release["instances"]}
+    ids = list_instances()
+    # One job per setting (its 8 symmetries share one grounding), in suite order.
+    jobs: list[list[str]] = []
+    for iid in ids:
+        head = iid.rsplit("/", 1)[0]
+        if jobs and jobs[-1][0].rsplit("/", 1)[0] == head:
+            jobs[-1].append(iid)
+        else:
+            jobs.append([iid])
+    t0 = time.perf_counter()
+    with ProcessPoolExecutor(max_workers=max(1, args.workers)) as pool:
+        rows = [r for chunk in pool.map(_audit_setting, jobs) for r in chunk]
+    wall = time.perf_counter() - t0
+    unreleased = [r["id"] for r in rows if r["id"] not in split]
+    for r in rows:
+        r["split"] = split.get(r["id"], "unreleased")
+    train_geo = {r["geometry"] for r in rows if r["split"] == "train"}
+    train_prog = {r["program"] for r in rows if r["split"] == "train"}
+    evaluation = [r for r in rows if r["split"] in ("val", "test_iid", "test_ood")]
+    cats_of: dict[str, set[str]] = defaultdict(set)
+    for r in rows:
+        cats_of[r["geometry"]].add(r["category"])
+    test_p, val_p, train_p = (load_prompts(k) for k in ("test", "val", "train"))
+    test_inst = {p.instance for p in test_p}
+    ood = [r for r in rows if r["split"] == "test_ood"]
+    novel = sum(r["program"] not in train_prog for r in ood)
+    counts = {
+        "instances rebuilt": len(rows),
+        "instances not in the release": len(unreleased),
+        "evaluation instances (val, test_iid, test_ood) sharing CP geometry with train": sum(
+            r["geometry"] in train_geo for r in evaluation
+        ),
+        "CP geometries shared between categories": sum(len(c) > 1 for c in cats_of.values()),
+        "validation instances among the test prompts' instances": len(
+            {r["id"] for r in rows if r["split"] == "val"} & test_inst
+        ),
+        "validation prompts' instances among the test prompts' instances": len(
+            {p.instance for p in val_p} & test_inst
+        ),
+        "test prompt texts among the training prompts": len(
+            {p.text for p in test_p} & {p.text for p in train_p}
+        ),
+        "test prompts": len(test_p),
+        "validation prompts": len(val_p),
+        "training prompts": len(train_p),
+        "test_ood instances": len(ood),
+        "test_ood instances with a token program no train instance has": novel,
+    }
+    share = novel / max(1, len(ood))
+    body = (
+        "| check | count |\n|---|---|\n"
+        + "\n".join(f"| {k} | {v} |" for k, v in counts.items())
+        + f"\n\ntest_ood token-program novelty: {share:.1%} (target ≥ 95%). Rebuilt in "
+        f"{wall:.0f} s with {args.workers} workers at `{_commit()}`, release "
+        f"v{release['version']}."
+    )
+    print(body)
+    per_cat = Counter((r["category"], r["split"]) for r in rows)
+    splits_body = (
+        "| category | tier | train | val | test_iid | test_ood | structural OOD holdout |\n"
+        "|---|---|---|---|---|---|---|\n"
+        + "\n".join(
+            f"| {c.name} | {c.tier} | "
+            + " | ".join(
+                str(per_cat[(c.name, s)]) for s in ("train", "val", "test_iid", "test_ood")
+            )
+            + f" | {c.ood_doc} |"
+            for c in all_categories()
+        )
+        + "\n\n"
+        + ", ".join(
+            f"{s} {sum(n for (_, sp), n in per_cat.items() if sp == s)}"
+            for s in ("train", "val", "test_iid", "test_ood")
+        )
+        + " instances (rebuilt by this run, split as the release records)."
+    )
+    print(splits_body)
+    if args.write:
+        _dataset_section("Splits and structural OOD holdouts", splits_body)
+        _dataset_section("Independent audit of the release", body)
+    bad = (
+        counts["evaluation instances (val, test_iid, test_ood) sharing CP geometry with train"]
+        or counts["CP geometries shared between categories"]
+        or counts["validation instances among the test prompts' instances"]
+        or counts["test prompt texts among the training prompts"]
+        or unreleased
+        or share < 0.95
+    )
+    return 1 if bad else 0
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__)
     sub = ap.add_subparsers(dest="cmd", required=True)
@@ -296,6 +466,10 @@ def main() -> int:
     d.add_argument("--transitions", type=int, default=76_000)
     d.add_argument("--write", action="store_true")
     d.set_defaults(run=run_data)
+    a = sub.add_parser("audit")
+    a.add_argument("--workers", type=int, default=2)
+    a.add_argument("--write", action="store_true")
+    a.set_defaults(run=run_audit)
     args = ap.parse_args()
     return args.run(args)
 

@@ -217,10 +217,11 @@ def leakage(instances: Sequence[Mapping[str, Any]]) -> dict[str, int]:
     }
 
 
-def check_release(version: int = RELEASE) -> list[str]:
-    """Where the stored release and the code disagree, or the release breaks SPEC §6
-    (empty: all is well). Uses the stored hashes; :func:`hash_problems` checks those."""
-    stored = load_release(version)
+def check_release(version: int = RELEASE, *, release: Mapping[str, Any] | None = None) -> list[str]:
+    """Where the stored release (or ``release``, a release object) and the code disagree,
+    or the release breaks SPEC §6 (empty: all is well). Uses the stored hashes;
+    :func:`hash_problems` checks those against rebuilt instances."""
+    stored = load_release(version) if release is None else release
     problems = []
     if stored.get("version") != version:
         problems.append(f"version: stored {stored.get('version')} != {version}")
@@ -238,7 +239,7 @@ def check_release(version: int = RELEASE) -> list[str]:
         if stored[key] != now:
             problems.append(f"{key}: stored {stored[key]} != code {now}")
     for r in insts:
-        cat, setting, g = parse_instance_id(r["id"])
+        cat, setting, _ = parse_instance_id(r["id"])
         if r["category"] != cat.name or bool(r["ood"]) != cat.is_ood(setting):
             problems.append(f"{r['id']}: stored category or OOD flag differs from the code")
             break
@@ -268,10 +269,16 @@ def check_release(version: int = RELEASE) -> list[str]:
     return problems
 
 
-def hash_problems(records: Iterable[Mapping[str, Any]], version: int = RELEASE) -> list[str]:
+def hash_problems(
+    records: Iterable[Mapping[str, Any]],
+    version: int = RELEASE,
+    *,
+    release: Mapping[str, Any] | None = None,
+) -> list[str]:
     """Rebuilt instances (:func:`compute_hashes` records) whose hashes differ from the
-    stored ones."""
-    stored = {r["id"]: r for r in load_release(version)["instances"]}
+    stored ones (of ``release`` where given)."""
+    rel = load_release(version) if release is None else release
+    stored = {r["id"]: r for r in rel["instances"]}
     out = []
     for r in records:
         s = stored.get(r["id"])
@@ -282,4 +289,3 @@ def hash_problems(records: Iterable[Mapping[str, Any]], version: int = RELEASE) 
             if s[key] != r[key]:
                 out.append(f"{r['id']}: {key} stored {s[key]} != rebuilt {r[key]}")
     return out
-

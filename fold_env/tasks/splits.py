@@ -102,7 +102,9 @@ def assign_splits(records: Iterable[InstanceHashes], seed: int = SPLIT_SEED) -> 
     for r in records:
         groups[r.cp_hash].append(r)
     shared = {
-        h: sorted({r.category for r in g}) for h, g in groups.items() if len({r.category for r in g}) > 1
+        h: sorted({r.category for r in g})
+        for h, g in groups.items()
+        if len({r.category for r in g}) > 1
     }
     if shared:
         lines = "; ".join(f"{h}: {', '.join(c)}" for h, c in sorted(shared.items()))

@@ -33,8 +33,11 @@ Setting = Mapping[str, Value]
 class Param:
     """One geometric or structural parameter of a category.
 
-    ``values`` appear in training (and in the IID test split); ``ood`` values are held out:
-    every instance using one belongs to the OOD split only. ``words`` gives each value's
+    ``values`` appear in training (and in the IID splits); ``ood`` values are held out:
+    every instance using one belongs to the OOD split only. A held-out value is a
+    structural option (a fold left out, another number of pleats or twists), never a
+    step of a continuous parameter: the OOD split tests crease structures that training
+    never shows (:attr:`Category.ood_combos` holds out combinations of options instead). ``words`` gives each value's
     phrase for prompts ("with a long neck"); a value without a phrase adds no words.
     """
 
@@ -73,12 +76,23 @@ class Category:
     params: tuple[Param, ...]
     program: Callable[[Setting], Sequence[LineStep]]
     ood_doc: str = ""
+    #: Held-out combinations of options, each seen apart in training: a setting matching
+    #: every ``name: value`` of one of them is OOD.
+    ood_combos: tuple[Mapping[str, Value], ...] = ()
 
     def __post_init__(self) -> None:
         if self.tier not in TIERS:
             raise ValueError(f"category {self.name!r}: tier must be one of {TIERS}")
         if not self.nouns:
             raise ValueError(f"category {self.name!r} needs at least one noun for prompts")
+        params = {p.name: p for p in self.params}
+        for combo in self.ood_combos:
+            for k, v in combo.items():
+                if k not in params or v not in params[k].values:
+                    raise ValueError(
+                        f"category {self.name!r}: OOD combination {dict(combo)} names "
+                        f"{k}={v!r}, which is not a training value of a parameter"
+                    )
 
     def settings(self) -> list[dict[str, Value]]:
         """Every parameter setting, in a fixed order (the product of the value lists)."""
@@ -89,7 +103,10 @@ class Category:
         ]
 
     def is_ood(self, setting: Setting) -> bool:
-        return any(setting[p.name] in p.ood for p in self.params)
+        """Whether the setting is a structural holdout (a held-out value or combination)."""
+        if any(setting[p.name] in p.ood for p in self.params):
+            return True
+        return any(all(setting[k] == v for k, v in c.items()) for c in self.ood_combos)
 
     def words(self, setting: Setting) -> list[str]:
         """The setting's phrases for prompts, in parameter order."""

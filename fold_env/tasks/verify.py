@@ -10,9 +10,11 @@
    symmetry) from the blank square: every step must be valid and its final crease
    pattern, canonicalized, must be G* (coordinates, edges and M/V/F labels) — so a
    symmetric instance built by transport is checked against its own program too.
- It also returns the instance's *sequence key*
-(a hash of the canonical CP with its labels and of the token program), by which
-duplicates are found: two instances with the same key are the same (CP, program) pair.
+It also returns the instance's *sequence key* (a hash of the canonical CP with its labels
+and of the token program), by which duplicates are found: two instances with the same key
+are the same (CP, program) pair; and the release's two hashes (:mod:`.splits`: the CP
+geometry reduced over the 8 symmetries, the token program), which ``learn2fold tasks
+verify`` compares with the stored release.
 
 :func:`verify_suite` runs it over many ids, in parallel over processes when asked.
 """
@@ -32,6 +34,7 @@ from ..sim.level0 import Level0Sim
 from ..sim.program import run_line_program
 from ..sim.verify import verify_state
 from .build import TaskBuildError, build_instance
+from .splits import cp_geometry_hash, program_hash
 from .suite import parse_instance_id
 from .types import TaskInstance
 
@@ -50,6 +53,8 @@ class InstanceReport:
     reason: str = ""
     message: str = ""
     key: str = ""
+    cp_hash: str = ""
+    program_hash: str = ""
     n_edges: int = 0
     n_faces: int = 0
     seconds: float = 0.0
@@ -82,6 +87,7 @@ def verify_instance(iid: str, *, sim: Level0Sim | None = None) -> InstanceReport
         rep.seconds = time.perf_counter() - t0
         return rep
     rep.steps, rep.n_edges, rep.n_faces = inst.n_steps, inst.cp.n_edges, inst.cp.n_faces
+    rep.cp_hash, rep.program_hash = cp_geometry_hash(inst.cp), program_hash(inst.actions)
     rep.ops = sorted({a.op.value for a in inst.actions})
     state = inst.start
     for k, action in enumerate(inst.actions):

@@ -6,12 +6,14 @@
 * ``tasks verify [--category C] [--tier T] [--sample N] [--workers W] [--json]``: build
   every selected instance (line-mode replay + grounding), replay its token program with
   ``Level0Sim.step``, check every state from scratch and the target; reports duplicates
-  (same canonical CP and token program). Exit 1 if any instance fails.
+  (same canonical CP and token program) and compares each instance's CP and program
+  hashes with the release's. Exit 1 if any instance fails or any hash differs.
 * ``tasks show CATEGORY [--setting k] [--symmetry g] [--png OUT]``: the instance's
   program (line mode and tokens) and, with ``--png``, a sheet of state cards (the CP
   with the creases folded so far, and the folded state, after every step).
-* ``tasks release [--write | --check]``: the versioned split/prompt file
-  (``fold_env/data/origamicode/v<N>.json.gz``).
+* ``tasks release [--write [--workers W] | --check]``: the versioned release file
+  (``fold_env/data/origamicode/v<N>.json.gz``: splits, CP and program hashes, prompts);
+  ``--write`` builds every instance and assigns the splits from the hashes.
 """
 
 from __future__ import annotations
@@ -27,8 +29,7 @@ from typing import Any
 
 from fold_env.tasks import SPLITS, all_categories, build_instance, get_category, list_instances
 from fold_env.tasks.build import TaskBuildError
-from fold_env.tasks.prompts import N_TEST_PROMPTS, N_VAL_PROMPTS, test_prompts
-from fold_env.tasks.suite import instance_split
+from fold_env.tasks.prompts import N_TEST_PROMPTS, N_VAL_PROMPTS
 from fold_env.tasks.symmetry import SYMMETRY_NAMES
 
 
@@ -68,25 +69,35 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     g = rl.add_mutually_exclusive_group(required=True)
     g.add_argument("--write", action="store_true")
     g.add_argument("--check", action="store_true")
+    rl.add_argument("--workers", type=int, default=1, help="processes for --write (default 1)")
+    rl.add_argument("--progress", action="store_true", help="show a progress bar on stderr")
     rl.set_defaults(run=run_release)
 
 
 # ----------------------------------------------------------------------------- list
 def run_list(args: argparse.Namespace) -> int:
+    from fold_env.tasks.release import RELEASE, load_release
+
+    release = load_release()
+    member = {r["id"]: r["split"] for r in release["instances"]}
     rows: list[dict[str, Any]] = []
     for cat in all_categories():
         settings = cat.settings()
-        per_split = Counter(instance_split(cat, s, g) for s in settings for g in SYMMETRY_NAMES)
+        ids = list_instances(category=cat.name)
+        per_split = Counter(member.get(i, "unreleased") for i in ids)
         row: dict[str, Any] = {
             "category": cat.name,
             "tier": cat.tier,
             "title": cat.title,
             "final": cat.final,
             "settings": len(settings),
-            "instances": len(settings) * len(SYMMETRY_NAMES),
+            "instances": len(ids),
             "splits": {s: per_split.get(s, 0) for s in SPLITS},
             "params": [p.name for p in cat.params],
+            "ood": cat.ood_doc,
         }
+        if per_split.get("unreleased"):
+            row["unreleased"] = per_split["unreleased"]
         if not args.no_build:
             try:
                 inst = build_instance(cat, settings[0])
@@ -95,14 +106,16 @@ def run_list(args: argparse.Namespace) -> int:
             except TaskBuildError as exc:
                 row["steps"], row["ops"], row["error"] = None, [], str(exc)
         rows.append(row)
-    prompts = test_prompts()
+    counts = release["counts"]
     summary = {
+        "release": RELEASE,
         "categories": len(rows),
         "tiers": dict(Counter(r["tier"] for r in rows)),
         "instances": sum(r["instances"] for r in rows),
         "splits": {s: sum(r["splits"][s] for r in rows) for s in SPLITS},
-        "test_prompts": len(prompts),
-        "validation_prompts": min(N_VAL_PROMPTS, len(prompts)),
+        "test_prompts": counts["test_prompts"],
+        "validation_prompts": counts["val_prompts"],
+        "train_prompts": counts["train_prompts"],
         "targets": {"instances": 5760, "test_prompts": N_TEST_PROMPTS, "validation": N_VAL_PROMPTS},
     }
     from fold_env.tasks.registry import PENDING_MODULES
@@ -112,24 +125,28 @@ def run_list(args: argparse.Namespace) -> int:
         print(json.dumps(out, indent=2))
         return 0
     print(
-        f"{'category':<20} {'tier':<13} {'settings':>8} {'inst':>5} {'train':>6} {'test':>5} "
-        f"{'ood':>5} {'steps':>5}  ops"
+        f"{'category':<20} {'tier':<13} {'settings':>8} {'inst':>5} {'train':>6} {'val':>5} "
+        f"{'iid':>5} {'ood':>5} {'steps':>5}  ops"
     )
     for r in rows:
         steps = "-" if r.get("steps") is None else r["steps"]
+        sp = r["splits"]
         print(
             f"{r['category']:<20} {r['tier']:<13} {r['settings']:>8} {r['instances']:>5} "
-            f"{r['splits']['train']:>6} {r['splits']['test']:>5} {r['splits']['test_ood']:>5} "
+            f"{sp['train']:>6} {sp['val']:>5} {sp['test_iid']:>5} {sp['test_ood']:>5} "
             f"{steps!s:>5}  {','.join(r.get('ops', []))}"
         )
+        print(f"    OOD: {r['ood']}")
         if "error" in r:
             print(f"    ! {r['error']}")
+        if "unreleased" in r:
+            print(f"    ! {r['unreleased']} instances are not in release v{RELEASE}")
     for name, why in PENDING_MODULES.items():
         print(f"pending (not in the suite): {name}: {why}")
     print(
         f"\n{summary['categories']} categories {summary['tiers']}; {summary['instances']} "
         f"instances {summary['splits']}; {summary['test_prompts']} test prompts, "
-        f"{summary['validation_prompts']} validation"
+        f"{summary['validation_prompts']} validation, {summary['train_prompts']} training"
     )
     return 0
 
@@ -149,6 +166,16 @@ def run_verify(args: argparse.Namespace) -> int:
         reports = tqdm(reports, total=len(ids), unit="inst", file=sys.stderr)
     reps = list(reports)
     wall = time.perf_counter() - t0
+    from fold_env.tasks.release import RELEASE, hash_problems, release_membership
+
+    released = release_membership()
+    mismatches = hash_problems(
+        (
+            {"id": r.id, "cp_hash": r.cp_hash, "program_hash": r.program_hash}
+            for r in reps
+            if r.ok and r.id in released
+        ),
+    )
     failed = [r for r in reps if not r.ok]
     keys = Counter(r.key for r in reps if r.ok)
     duplicates = sum(n - 1 for n in keys.values() if n > 1)
@@ -167,6 +194,9 @@ def run_verify(args: argparse.Namespace) -> int:
         "failed": len(failed),
         "distinct": len(keys),
         "duplicates": duplicates,
+        "release": RELEASE,
+        "released": sum(r.id in released for r in reps),
+        "hash_mismatches": len(mismatches),
         "wall_s": round(wall, 2),
         "workers": args.workers,
     }
@@ -181,6 +211,7 @@ def run_verify(args: argparse.Namespace) -> int:
                 for k, c in by_cat.items()
             },
             "failures": [r.to_dict() for r in failed],
+            "hash_mismatches": mismatches,
         }
         print(json.dumps(out, indent=2))
     else:
@@ -192,11 +223,14 @@ def run_verify(args: argparse.Namespace) -> int:
             )
         for r in failed[:20]:
             print(f"FAIL {r.id}: {r.reason}: {r.message}")
+        for m in mismatches[:20]:
+            print(f"HASH {m}")
         print(
             f"{summary['valid']}/{summary['instances']} valid, {summary['distinct']} distinct "
-            f"sequences ({duplicates} duplicates) in {wall:.1f} s"
+            f"sequences ({duplicates} duplicates); {summary['released']} in release v{RELEASE}, "
+            f"{len(mismatches)} hash mismatches; {wall:.1f} s"
         )
-    return 1 if failed else 0
+    return 1 if failed or mismatches else 0
 
 
 # ----------------------------------------------------------------------------- show
@@ -269,13 +303,27 @@ def _state_sheet(inst: Any, path: str) -> None:
 
 # ----------------------------------------------------------------------------- release
 def run_release(args: argparse.Namespace) -> int:
-    from fold_env.tasks.release import check_release, make_release, release_path, write_release
+    from fold_env.tasks.release import (
+        check_release,
+        compute_hashes,
+        make_release,
+        release_path,
+        write_release,
+    )
 
     if args.write:
-        path = write_release()
-        counts = make_release()["counts"]
-        print(f"wrote {path}: {counts}")
-        return 0
+        records = compute_hashes(workers=max(1, args.workers))
+        if args.progress:
+            from tqdm import tqdm
+
+            records = tqdm(records, total=len(list_instances()), unit="inst", file=sys.stderr)
+        release = make_release(list(records))
+        path = write_release(release)
+        print(f"wrote {path}: {release['counts']}")
+        problems = check_release()
+        for p in problems:
+            print(p)
+        return 1 if problems else 0
     problems = check_release()
     for p in problems:
         print(p)

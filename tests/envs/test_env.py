@@ -225,9 +225,9 @@ def test_step_json():
 
 
 def test_task_selection():
-    env = OrigamiEnv(task="dog_face", split="test", **SMALL)
+    env = OrigamiEnv(task="dog_face", split="test_iid", **SMALL)
     ids = {env.reset(seed=s)[1]["instance"] for s in range(6)}
-    assert ids <= set(list_instances(category="dog_face", split="test")) and len(ids) > 1
+    assert ids <= set(list_instances(category="dog_face", split="test_iid")) and len(ids) > 1
     _, info = env.reset(options={"instance": DOG})
     assert info["instance"] == DOG
     env = OrigamiEnv(tier="simple", split="test_ood")  # default caps: the whole tier fits

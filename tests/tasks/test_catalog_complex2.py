@@ -115,7 +115,7 @@ def test_settings_count_and_ood_share(name: str) -> None:
     cat = CATEGORIES[name]
     settings = cat.settings()
     share = sum(cat.is_ood(s) for s in settings) / len(settings)
-    assert 24 <= len(settings) <= 36 and 0.15 <= share <= 0.25
+    assert 24 <= len(settings) <= 48 and 0.1 <= share <= 0.5
     assert cat.tier == "complex" and cat.source and cat.ood_doc
 
 

@@ -41,11 +41,12 @@ def folded(key: str, symmetry: str = "identity") -> FoldState:
 def test_settings_count_ood_share_and_ops() -> None:
     settings = CAT.settings()
     share = sum(CAT.is_ood(s) for s in settings) / len(settings)
-    assert len(settings) == 16 and share == pytest.approx(0.25)
+    assert len(settings) == 32 and share == pytest.approx(0.5)  # the wings: a held-out part
     assert CAT.tier == "complex" and CAT.final == "flat" and CAT.source and CAT.ood_doc
     for s in settings:
         ops = [st.op for st in CAT.program(s)]
-        assert len(ops) == 21 and ops.count("collapse") == 4  # base (3) + the sink
+        assert len(ops) == (21 if s["wings"] == "none" else 23)  # + the two wing folds
+        assert ops.count("collapse") == 4  # base (3) + the sink
         assert ops.count("inside_reverse") == 3 and ops.count("precrease") == 10
 
 

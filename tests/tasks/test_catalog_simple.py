@@ -39,7 +39,7 @@ R2 = float(np.sqrt(2))
 REFERENCE_SETTINGS = {
     "dog_face": ("dog", {"ear": 0.25, "tilt": 0.0, "chin": 0.25}, "exact"),
     "airplane": ("airplane", {"keel": 0.125, "dart": True, "wing": "tapered"}, "exact"),
-    "cup": ("cup", {"reach": R2 - 1, "rim": 0.0}, "exact"),
+    "cup": ("cup", {"reach": R2 - 1, "rim": 0.0, "back": True}, "exact"),
     "heart": ("heart", {"top": 0.75, "lobe": 1.0, "dip": 1.0}, "runs"),
     "kabuto": ("kabuto", {"horn": 0.0, "brim": 0.75, "back": "up"}, "exact"),
     "cicada": ("cicada", {"wing": 0.0, "head": 0.625, "band": 0.125}, "exact"),
@@ -106,9 +106,9 @@ def test_category_metadata(module: str) -> None:
     cat = category(module)
     assert cat.tier == "simple" and cat.source.strip() and cat.ood_doc
     settings = cat.settings()
-    assert 24 <= len(settings) <= 48, len(settings)
+    assert 24 <= len(settings) <= 64, len(settings)
     share = sum(cat.is_ood(s) for s in settings) / len(settings)
-    assert 0.125 <= share <= 0.25, share  # one OOD value of one parameter: 1/8 to 1/4
+    assert 0.1 <= share <= 0.5, share  # a structural holdout, never the majority
     assert REFERENCE_SETTINGS[module][1] in settings
     for p in cat.params:  # every phrase belongs to a value of its parameter
         assert set(p.words) <= set(p.all_values), p.name

@@ -18,6 +18,7 @@ from fold_env.tasks import (
     build_instance,
     get_category,
     get_instance,
+    instance_id,
     instance_split,
     list_instances,
     parse_instance_id,
@@ -39,19 +40,22 @@ def test_splits_partition_the_suite_and_hold_out_ood_values() -> None:
     ids = list_instances()
     parts = {s: list_instances(split=s) for s in SPLITS}
     assert sorted(i for p in parts.values() for i in p) == sorted(ids)
+    for iid in ids:
+        cat, setting, _ = parse_instance_id(iid)
+        if cat.is_ood(setting):  # a structural holdout is never trained or tuned on
+            assert instance_split(iid) == "test_ood"
+    n = len(ids)
+    assert 0.05 < len(parts["val"]) / n < 0.15
+    assert 0.05 < len(parts["test_iid"]) / n < 0.2
+
+
+def test_a_setting_s_orientations_share_one_split() -> None:
     for cat in all_categories():
-        for setting in cat.settings():
-            for g in SYMMETRY_NAMES:
-                split = instance_split(cat, setting, g)
-                assert (split == "test_ood") == cat.is_ood(setting)
-    iid = len(parts["train"]) + len(parts["test"])
-    assert 0.15 < len(parts["test"]) / iid < 0.25  # 80/20 by a seeded hash
-
-
-def test_split_of_an_id_is_stable() -> None:
-    cat = get_category("dog_face")
-    setting = cat.settings()[0]
-    assert len({instance_split(cat, setting, "rot90") for _ in range(3)}) == 1
+        for setting in cat.settings()[::7]:
+            splits = {instance_split(instance_id(cat.name, setting, g)) for g in SYMMETRY_NAMES}
+            assert len(splits) == 1, (cat.name, setting, splits)
+    with pytest.raises(KeyError, match="release"):
+        instance_split("dog_face/no-such-setting/identity")
 
 
 def test_unknown_names_are_key_errors() -> None:

@@ -110,7 +110,7 @@ class OrigamiEnv(gym.Env):
     ## Arguments
 
     ``task`` (an instance id, a category or a tier), ``category``, ``tier``, ``split``
-    (train/test/test_ood; default train), ``instance``; or ``cp`` (a CP file or
+    (train/val/test_iid/test_ood; default train), ``instance``; or ``cp`` (a CP file or
     ``CreasePattern``) with ``target`` (FOLD file, ``FoldState``, assignments, angles, or
     None: the CP's own labels); ``obs_mode`` ("dict"/"graph"); ``goal_conditioned``;
     ``n_max``/``e_max`` caps (``CapExceededError`` when a CP exceeds them); ``ops`` (the op

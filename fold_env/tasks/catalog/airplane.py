@@ -13,8 +13,8 @@ Parameters: ``keel`` — the keel's depth at the tail (the wing line runs from t
 x = 1/2 + keel on the tail edge; the reference has 1/8); ``dart`` — whether the slanted
 edges are narrowed a second time (steps 4–5; without them the plane has the wide nose of
 the basic glider); ``wing`` — the wing line tapers from the nose (the reference) or runs
-parallel to the keel. 7 × 2 × 2 = 28 settings; OOD: the deepest keel (3/16, range
-extrapolation) never appears in training (4 settings, 14 %).
+parallel to the keel. OOD: a structural holdout, stated in ``ood_doc`` (``learn2fold tasks
+list`` prints it).
 """
 
 from __future__ import annotations
@@ -74,8 +74,7 @@ CATEGORY = Category(
     params=(
         Param(
             "keel",
-            (0.125, 0.09375, 0.109375, 0.140625, 0.15625, 0.078125),
-            ood=(0.1875,),
+            (0.125, 0.09375, 0.109375, 0.140625, 0.15625, 0.078125, 0.1875),
             words={
                 0.078125: "with a very shallow keel",
                 0.09375: "with a shallow keel",
@@ -89,5 +88,9 @@ CATEGORY = Category(
         Param("wing", ("tapered", "parallel"), words={"parallel": "with straight wings"}),
     ),
     program=program,
-    ood_doc="keel = 3/16 (a keel deeper than any in training) is held out.",
+    ood_doc=(
+        "a wide-nosed plane with straight wings (dart = no with wing = parallel): both "
+        "options are seen in training, never together."
+    ),
+    ood_combos=({"dart": False, "wing": "parallel"},),
 )

@@ -10,8 +10,8 @@ Parameters: ``wing`` — the wings' angle away from the reference's 22.5° below
 horizontal (degrees; positive turns them towards the body's axis); ``head`` — the height, as a fraction
 of the triangle's height, of the first head fold (5/8 in the reference); ``band`` — how
 much higher the second layer is folded (as a fraction of the height; 1/8 in the
-reference). 4 × 3 × 4 = 48 settings; OOD: the closest-held wings (+8°, range extrapolation)
-never appear in training (12 settings, 25 %).
+reference). OOD: a structural holdout, stated in ``ood_doc`` (``learn2fold tasks list``
+prints it).
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ from ..types import Category, Param, Setting
 
 
 def program(p: Setting) -> list[S]:
-    wing, head, band = float(p["wing"]), float(p["head"]), float(p["band"])
+    wing, head, band = float(p["wing"]), float(p["head"]), p["band"]
     # Right wing hinge: from the side corner (paper (1, 1/2) after step 2) across the front
     # flap. On that flap, the reference hinge runs from (1, 1/2) to (1 - √2/4, √2/4), i.e.
     # at -180° + 22.5° = -157.5° in paper coordinates; `wing` turns it about (1, 1/2).
@@ -36,30 +36,34 @@ def program(p: Setting) -> list[S]:
     # Head folds: the apex (paper (1,1) in front, (0,0) behind) lies at the triangle's
     # height a = √2/2 above the folded diagonal; a fold at height f·a is the paper line
     # x + y = 1 + f (front layer) or x + y = 1 - f (second layer).
-    f1, f2 = head, head + band
-    return [
+    f1 = head
+    steps = [
         S("valley", ((1, 0), (0, 1)), moving=(1, 1)),
         S("valley", ((1, 0.5), (0.5, 0.5)), moving=(1, 0)),
         S("valley", ((0, 0.5), (0.5, 0.5)), moving=(0, 1)),
         S("valley", right, moving=(0.98, 0.01), scope="flap", flap=(0.98, 0.01)),
         S("valley", left, moving=(0.01, 0.98), scope="flap", flap=(0.01, 0.98)),
         S("valley", ((1, f1), (f1, 1)), moving=(1, 1), scope="flap", flap=(0.99, 0.99)),
-        S("valley", ((1 - f2, 0), (0, 1 - f2)), moving=(0, 0), scope="flap", flap=(0.01, 0.01)),
     ]
+    if band != "none":
+        f2 = head + float(band)
+        steps.append(
+            S("valley", ((1 - f2, 0), (0, 1 - f2)), moving=(0, 0), scope="flap", flap=(0.01, 0.01))
+        )
+    return steps
 
 
 CATEGORY = Category(
     name="cicada",
     tier="simple",
     title="Cicada",
-    nouns=("cicada", "semi", "insect"),
+    nouns=("cicada", "paper cicada", "insect"),
     source=__doc__ or "",
     final="flat",
     params=(
         Param(
             "wing",
-            (0.0, 4.0, -4.0),
-            ood=(8.0,),
+            (0.0, 4.0, -4.0, 8.0),
             words={
                 4.0: "with wings held close",
                 -4.0: "with spread wings",
@@ -70,9 +74,18 @@ CATEGORY = Category(
         Param(
             "band",
             (0.125, 0.1, 0.15, 0.175),
-            words={0.1: "a thin band", 0.15: "a wide band", 0.175: "a very wide band"},
+            ood=("none",),
+            words={
+                0.1: "a thin band",
+                0.15: "a wide band",
+                0.175: "a very wide band",
+                "none": "a single head fold",
+            },
         ),
     ),
     program=program,
-    ood_doc="wing = +8° (wings turned closer to the body than any in training) is held out.",
+    ood_doc=(
+        "band = none (the second head fold left out: a fold less than every training cicada) "
+        "is held out."
+    ),
 )

@@ -14,8 +14,9 @@ Parameters: ``neck`` and ``tail`` —
 where the neck's (tail's) reverse-fold line crosses the leg's narrowed edge, as the distance
 along that edge from the model's waist (the reference √(2+√2)/4 ≈ 0.462 makes the neck point
 up at 45°; shorter means a lower, wider-angled neck); ``head`` — the distance of the head's
-reverse fold from the neck's tip along the spine (the reference 0.1147). OOD: a neck
-reverse-folded lower than any in training. The legs' narrowing is not a parameter: it must
+reverse fold from the neck's tip along the spine (the reference 0.1147). OOD: a structural
+holdout, stated in ``ood_doc`` (``learn2fold tasks list`` prints it). The legs' narrowing
+is not a parameter: it must
 bring the raw edges onto the centre line (11.25°) — with a shallower narrowing (8° tried)
 the neck's reverse fold has no layer order (the tip cannot go between the leg's layers).
 """
@@ -34,10 +35,10 @@ HEAD_REF = 1 - 0.8852990250365  # the reference crane's head spine point, (1 - t
 
 def program(p: Setting) -> list[S]:
     tn = T16
-    qn, qt, t = float(p["neck"]), float(p["tail"]), float(p["head"])
+    qn, qt, head = float(p["neck"]), float(p["tail"]), p["head"]
     # The crane steps start from the bird base seen from the front (BIRD_BASE ends at the
     # back). Narrowing creases run from each leg tip, (1,0) and (0,1), at 11.25°.
-    return [
+    steps = [
         *BIRD_BASE,
         S("turn_over"),
         S("valley", ((1, 0), (0.9, 0.1 * tn)), moving=(0.7, 0.1), scope="flap", flap=(0.7, 0.1)),
@@ -74,8 +75,13 @@ def program(p: Setting) -> list[S]:
             flap=(0.015, 0.97),
             note="tail",
         ),
-        # Head: an inside reverse fold of the neck's tip along the paper vertical through
-        # the spine point (1 - t, t) (horizontal in the folded frame for the reference).
+    ]
+    if head == "none":
+        return steps
+    # Head: an inside reverse fold of the neck's tip along the paper vertical through
+    # the spine point (1 - t, t) (horizontal in the folded frame for the reference).
+    t = float(head)
+    steps.append(
         S(
             "inside_reverse",
             ((1 - t, t), (1 - t, 0.7 * t)),
@@ -83,8 +89,9 @@ def program(p: Setting) -> list[S]:
             scope="flap",
             flap=(0.995, 0.002),
             note="head",
-        ),
-    ]
+        )
+    )
+    return steps
 
 
 CATEGORY = Category(
@@ -97,8 +104,7 @@ CATEGORY = Category(
     params=(
         Param(
             "neck",
-            (Q_REF, 0.40, 0.43, 0.50),
-            ood=(0.36,),
+            (Q_REF, 0.40, 0.43, 0.50, 0.36),
             words={
                 0.40: "with a low neck",
                 0.43: "with a slightly low neck",
@@ -110,9 +116,10 @@ CATEGORY = Category(
         Param(
             "head",
             (HEAD_REF, 0.09, 0.14),
-            words={0.09: "with a small head", 0.14: "with a big head"},
+            ood=("none",),
+            words={0.09: "with a small head", 0.14: "with a big head", "none": "without a head"},
         ),
     ),
     program=program,
-    ood_doc=("neck = 0.36 (a neck reverse-folded lower than any in training) is held out."),
+    ood_doc="head = none (no head reverse fold: a fold less than every training crane) is held out.",
 )

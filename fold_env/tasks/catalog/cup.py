@@ -16,8 +16,8 @@ above the apex along that side (√2 − 1 in the reference, the 22.5° construc
 creases meet the edges exactly at the flaps' tips; lower folds the flaps' tips lower; higher than the reference would make the rim line
 cut through the first flap);
 ``rim`` — how far below the flaps' tips the rim flaps are folded (0 in the reference; the
-line x + y = reach − rim in the triangle's frame). 6 × 5 = 30 settings; OOD: the lowest
-reach (0.32, range extrapolation) never appears in training (5 settings, 17 %).
+line x + y = reach − rim in the triangle's frame). OOD: a structural holdout, stated in
+``ood_doc`` (``learn2fold tasks list`` prints it).
 """
 
 from __future__ import annotations
@@ -45,14 +45,18 @@ def program(p: Setting) -> list[S]:
     h, rim = float(p["reach"]), float(p["rim"])
     (bx, by), (ex, ey) = _corner_fold(h)
     c = h - rim  # the rim line x + y = c in the triangle's frame
-    return [
+    steps = [
         S("valley", ((1, 0), (0, 1)), moving=(1, 1)),
         S("valley", ((bx, by), (ex, ey)), moving=(1, 0)),
         S("valley", ((by, bx), (ey, ex)), moving=(0, 1)),  # mirrored in y = x
         # Front apex layer (paper corner (1,1), mirrored in x + y = 1 by step 1).
         S("valley", ((1, 1 - c), (1 - c, 1)), moving=(0.99, 0.99), scope="flap", flap=(0.99, 0.99)),
-        S("mountain", ((c, 0), (0, c)), moving=(0.01, 0.01), scope="flap", flap=(0.01, 0.01)),
     ]
+    if p["back"]:
+        steps.append(
+            S("mountain", ((c, 0), (0, c)), moving=(0.01, 0.01), scope="flap", flap=(0.01, 0.01))
+        )
+    return steps
 
 
 CATEGORY = Category(
@@ -65,8 +69,7 @@ CATEGORY = Category(
     params=(
         Param(
             "reach",
-            (R2 - 1, 0.34, 0.36, 0.38, 0.4),
-            ood=(0.32,),
+            (R2 - 1, 0.34, 0.36, 0.38, 0.4, 0.32),
             words={
                 0.34: "with low side flaps",
                 0.36: "with fairly low side flaps",
@@ -85,7 +88,14 @@ CATEGORY = Category(
                 0.09: "with a very deep rim",
             },
         ),
+        Param(
+            "back",
+            (True,),
+            ood=(False,),
+            words={False: "with only the front flap folded down"},
+            doc="whether the back rim flap is folded down behind too",
+        ),
     ),
     program=program,
-    ood_doc="reach = 0.32 (side flaps landing lower than any in training) is held out.",
+    ood_doc="back = no (the back rim flap left up: a flap less than every training cup) is held out.",
 )

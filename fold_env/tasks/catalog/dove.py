@@ -26,8 +26,8 @@ Parameters: ``neck`` — where the neck's reverse-fold line crosses the narrowed
 the distance along it from the waist (the crane's reference √(2+√2)/4 ≈ 0.462 puts the
 neck at 45°); ``tail`` — the angle between the raised tail and the body's axis (degrees,
 the flapping bird's construction); ``sink`` — the depth of the sink, the distance from the
-tail's tip to the sink line along the tail's axis. 4 × 2 × 2 = 16 settings; OOD: a neck
-reverse-folded lower than any in training (neck = 0.40, 4 settings, 25 %).
+tail's tip to the sink line along the tail's axis. OOD: a structural holdout, stated in
+``ood_doc`` (``learn2fold tasks list`` prints it).
 The sink ring's creases are all M (seen from the front after the tail's reverse fold);
 written as U (left to the stacking) they come out the same on the reference setting; a V
 ring has no layer order. Provenance: the dove (hato) is one of the bird base's
@@ -43,7 +43,7 @@ import numpy as np
 from ...sim.program import LineStep as S
 from ..types import Category, Param, Setting
 from ._bases import R2
-from .long_tail_bird import NECK, NECK_OOD_DOC, TAIL, _exact, _flap, neck_head_tail
+from .long_tail_bird import NECK, TAIL, _exact, _flap, neck_head_tail, wings_down
 
 Point = tuple[float, float]
 
@@ -103,10 +103,13 @@ def sink_tail(s: float) -> list[S]:
 
 def program(p: Setting) -> list[S]:
     # The long-tailed bird's body (bird base, neck, head, tail), then the tail's tip sunk.
-    return [
+    steps = [
         *neck_head_tail(float(p["neck"]), float(p["tail"])),
         *sink_tail(float(p["sink"])),
     ]
+    if p["wings"] != "none":  # the long-tailed bird's wing folds on the dove's body
+        steps += wings_down(float(p["wings"]))
+    return steps
 
 
 CATEGORY = Category(
@@ -128,7 +131,17 @@ CATEGORY = Category(
             },
             doc="distance from the tail's tip to the sink line, along its axis",
         ),
+        Param(
+            "wings",
+            ("none",),
+            ood=(0.15,),
+            words={0.15: "with the wings folded down"},
+            doc="the wings left up (none) or folded down as the long-tailed bird's",
+        ),
     ),
     program=program,
-    ood_doc=NECK_OOD_DOC,
+    ood_doc=(
+        "wings = 0.15 (the wings folded down: a composition of the dove's sunk tail with the "
+        "long-tailed bird's wing folds, never seen together) is held out."
+    ),
 )

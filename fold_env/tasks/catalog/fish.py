@@ -13,7 +13,8 @@ mountain folded behind. Ops: Pc ×8, collapse (rabbit ears), M ×1–3. Flat.
 
 Parameters: ``tail`` — how far from the tip (along the axis) the tail is folded behind;
 ``fin`` — how far the tail fin sticks out past that fold (0: no fin fold); ``mouth`` — the
-depth of the mouth fold (0: none). OOD: the deepest tail fold, 0.4.
+depth of the mouth fold (0: none). OOD: a structural holdout, stated in ``ood_doc``
+(``learn2fold tasks list`` prints it).
 """
 
 from __future__ import annotations
@@ -118,8 +119,7 @@ CATEGORY = Category(
     params=(
         Param(
             "tail",
-            (0.3, 0.25, 0.35),
-            ood=(0.4,),
+            (0.3, 0.25, 0.35, 0.4),
             words={
                 0.25: "with a short tail",
                 0.35: "with a long tail",
@@ -140,5 +140,9 @@ CATEGORY = Category(
         Param("mouth", (0.1, 0.0), words={0.1: "with a blunt mouth"}),
     ),
     program=program,
-    ood_doc="tail = 0.4 (the deepest tail fold, range extrapolation) is held out.",
+    ood_doc=(
+        "a fish with neither a tail fin nor a mouth fold (fin = 0 with mouth = 0): each "
+        "omission is seen in training, never both."
+    ),
+    ood_combos=({"fin": 0.0, "mouth": 0.0},),
 )

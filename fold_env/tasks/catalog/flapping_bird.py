@@ -15,8 +15,8 @@ expresses), so the target is the flat bird before that shaping.
 
 Parameters: ``neck`` and ``tail`` — the angle between each raised flap and the body's
 axis (degrees; 45° puts them where the crane's neck goes); ``head`` — how far from the
-neck's tip the head's reverse fold crosses the spine (paper units). OOD: a neck raised at
-65°, steeper than any training instance.
+neck's tip the head's reverse fold crosses the spine (paper units). OOD: a structural
+holdout, stated in ``ood_doc`` (``learn2fold tasks list`` prints it).
 """
 
 from __future__ import annotations
@@ -49,10 +49,10 @@ def _edge_point(beta: float) -> np.ndarray:
 def program(p: Setting) -> list[S]:
     h = R2 / 4
     qn, qt = _edge_point(float(p["neck"])), _edge_point(float(p["tail"]))
-    th = float(p["head"])
+    head = p["head"]
     neck = ((1 - h, h), (float(1 - qn[0]), float(qn[1])))
     tail = ((h, 1 - h), (float(qt[1]), float(1 - qt[0])))  # the mirror flap, corner (0,1)
-    return [
+    steps = [
         *BIRD_BASE,
         S("turn_over", note="bird base seen from the front"),
         S(
@@ -71,6 +71,11 @@ def program(p: Setting) -> list[S]:
             flap=(0.015, 0.97),
             note="tail",
         ),
+    ]
+    if head == "none":
+        return steps
+    th = float(head)
+    steps += [
         # Head: the line crosses the neck's spine (paper x + y = 1) at (1 − th, th), at 45°
         # to it (the paper vertical), as in the crane.
         S(
@@ -82,20 +87,20 @@ def program(p: Setting) -> list[S]:
             note="head",
         ),
     ]
+    return steps
 
 
 CATEGORY = Category(
     name="flapping_bird",
     tier="intermediate",
     title="Flapping bird",
-    nouns=("flapping bird", "bird", "flapping crane"),
+    nouns=("flapping bird", "flapping crane", "paper flapping bird"),
     source=__doc__ or "",
     final="flat",
     params=(
         Param(
             "neck",
-            (45.0, 35.0, 55.0),
-            ood=(65.0,),
+            (45.0, 35.0, 55.0, 65.0),
             words={
                 35.0: "with a low neck",
                 55.0: "with a raised neck",
@@ -112,10 +117,11 @@ CATEGORY = Category(
         Param(
             "head",
             (0.1, 0.13),
-            words={0.1: "with a small head", 0.13: "with a big head"},
+            ood=("none",),
+            words={0.1: "with a small head", 0.13: "with a big head", "none": "without a head"},
             doc="distance from the neck's tip to the head fold along the spine",
         ),
     ),
     program=program,
-    ood_doc="neck = 65° (a steeper neck than in training, range extrapolation) is held out.",
+    ood_doc="head = none (no head reverse fold: a fold less than every training bird) is held out.",
 )

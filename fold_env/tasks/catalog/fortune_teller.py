@@ -12,8 +12,8 @@ Parameters: ``inset1`` — how far short of the centre the first blintz brings t
 (the crease x + y = 1/2 − inset1 at corner (0, 0); 0 in the reference); ``inset2`` — the
 same for the second blintz (the crease x = 1/4 − inset2 at the left; 0 in the reference);
 ``book`` — whether the book folds are precreased (the reference does; without them the
-model is one step from a flat "salt cellar"). 4 × 4 × 2 = 32 settings; OOD: the largest
-first inset (0.09, range extrapolation) never appears in training (8 settings, 25 %).
+model is one step from a flat "salt cellar"). OOD: a structural holdout, stated in
+``ood_doc`` (``learn2fold tasks list`` prints it).
 """
 
 from __future__ import annotations
@@ -58,8 +58,7 @@ CATEGORY = Category(
     params=(
         Param(
             "inset1",
-            (0.0, 0.03, 0.06),
-            ood=(0.09,),
+            (0.0, 0.03, 0.06, 0.09),
             words={
                 0.03: "with the corners folded a little short of the centre",
                 0.06: "with the corners folded short of the centre",
@@ -78,5 +77,9 @@ CATEGORY = Category(
         Param("book", (True, False), words={False: "without the book folds"}),
     ),
     program=program,
-    ood_doc="inset1 = 0.09 (first blintz corners stopping farther from the centre than in training) is held out.",
+    ood_doc=(
+        "the corners folded to the centre without the book folds (book = no with inset1 = 0):"
+        " each is seen in training, never together."
+    ),
+    ood_combos=({"book": False, "inset1": 0.0},),
 )

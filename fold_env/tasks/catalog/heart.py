@@ -21,8 +21,7 @@ wider, flatter heart); ``lobe`` — the corner cuts' legs as a fraction of the l
 (1 − t)/2 (1 in the reference, 1/8 of the square); ``dip`` — the inner corners' legs as a
 multiple of the outer ones' (1 in the reference; larger makes the dip between the lobes
 deeper).
-5 × 3 × 3 = 45 settings; OOD: the highest first fold (t = 0.8, range extrapolation: a
-narrower heart than any in training) never appears in training (9 settings, 20 %).
+OOD: a structural holdout, stated in ``ood_doc`` (``learn2fold tasks list`` prints it).
 """
 
 from __future__ import annotations
@@ -38,7 +37,7 @@ def _corner(p: tuple[float, float], q: tuple[float, float], seed: tuple[float, f
 def program(p: Setting) -> list[S]:
     t = float(p["top"])
     lobe = float(p["lobe"]) * (1 - t) / 2
-    dip = float(p["dip"]) * lobe
+    dip = None if p["dip"] == "none" else float(p["dip"]) * lobe
     steps = [
         S("precrease", ((0, 0.5), (1, 0.5)), moving=(0.5, 1)),
         S("precrease", ((0.5, 0), (0.5, 1)), moving=(1, 0.5)),
@@ -49,10 +48,13 @@ def program(p: Setting) -> list[S]:
         S("turn_over"),
     ]
     q = lobe / 4  # seeds a quarter of the legs inside each corner
-    r = dip / 4
+    if dip is not None:
+        r = dip / 4
+        steps += [
+            _corner((0, t / 2 + dip), (dip, t / 2), (r, t / 2 + r)),
+            _corner((1, t / 2 + dip), (1 - dip, t / 2), (1 - r, t / 2 + r)),
+        ]
     steps += [
-        _corner((0, t / 2 + dip), (dip, t / 2), (r, t / 2 + r)),
-        _corner((1, t / 2 + dip), (1 - dip, t / 2), (1 - r, t / 2 + r)),
         _corner((0, t - lobe), (lobe, t), (q, t - q)),
         _corner((1, t - lobe), (1 - lobe, t), (1 - q, t - q)),
     ]
@@ -69,8 +71,7 @@ CATEGORY = Category(
     params=(
         Param(
             "top",
-            (0.75, 0.7, 0.725, 0.775),
-            ood=(0.8,),
+            (0.75, 0.7, 0.725, 0.775, 0.8),
             words={
                 0.7: "a wide heart",
                 0.725: "a fairly wide heart",
@@ -84,12 +85,17 @@ CATEGORY = Category(
         Param(
             "dip",
             (1.0, 1.5, 0.75),
+            ood=("none",),
             words={
                 1.5: "with a deep dip between the lobes",
                 0.75: "with a shallow dip between the lobes",
+                "none": "with the inner corners left square",
             },
         ),
     ),
     program=program,
-    ood_doc="top = 0.8 (a first fold higher than any in training: a narrower heart) is held out.",
+    ood_doc=(
+        "dip = none (the inner corners left unfolded: two corner folds less than every "
+        "training heart) is held out."
+    ),
 )

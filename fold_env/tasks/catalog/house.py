@@ -20,8 +20,7 @@ Parameters: ``door`` — the cupboard doors' width d (1/4 in the reference, the 
 meeting at the centre; narrower doors leave a gap and a lower roof); ``fold`` — the height
 h of the first fold (1/2 in the reference; lower or higher makes the two layers of the
 house unequal); ``centre`` — whether the centre line is precreased (the reference does).
-5 × 4 × 2 = 40 settings; OOD: the narrowest doors (0.15, range extrapolation) never appear
-in training (8 settings, 20 %).
+OOD: a structural holdout, stated in ``ood_doc`` (``learn2fold tasks list`` prints it).
 """
 
 from __future__ import annotations
@@ -77,8 +76,7 @@ CATEGORY = Category(
     params=(
         Param(
             "door",
-            (0.25, 0.175, 0.2, 0.225),
-            ood=(0.15,),
+            (0.25, 0.175, 0.2, 0.225, 0.15),
             words={
                 0.175: "with narrow walls",
                 0.2: "with fairly narrow walls",
@@ -91,8 +89,10 @@ CATEGORY = Category(
             (0.5, 0.45, 0.55, 0.4),
             words={0.45: "a low house", 0.55: "a tall house", 0.4: "a very low house"},
         ),
-        Param("centre", (True, False), words={False: "without the centre crease"}),
+        Param("centre", (True,), ood=(False,), words={False: "without the centre crease"}),
     ),
     program=program,
-    ood_doc="door = 0.15 (cupboard doors narrower than any in training) is held out.",
+    ood_doc=(
+        "centre = no (no centre precrease: a crease less than every training house) is held out."
+    ),
 )

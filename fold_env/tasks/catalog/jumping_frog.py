@@ -42,8 +42,8 @@ makes every later layer problem several times slower without changing the model'
 Parameters: ``sides`` — the side folds' distance s from the long edges (⅛: the edges meet
 at the centre line, as in the diagram; less: a gap); ``spring`` — where the pleat's second
 fold is (b = ⅝: the flap folded back at its middle; 0.6: a deeper spring); ``back_legs``
-— the back legs' hinge start c on the centre line (``none``: not folded). 4 × 2 × 3 = 24
-settings; OOD: the narrowest side folds, s = 0.095 (range extrapolation, 6 settings, 25 %).
+— the back legs' hinge start c on the centre line (``none``: not folded). OOD: a
+structural holdout, stated in ``ood_doc`` (``learn2fold tasks list`` prints it).
 """
 
 from __future__ import annotations
@@ -181,8 +181,7 @@ CATEGORY = Category(
     params=(
         Param(
             "sides",
-            (0.125, 0.115, 0.105),
-            ood=(0.095,),
+            (0.125, 0.115, 0.105, 0.095),
             words={
                 0.115: "with the sides folded almost to the centre",
                 0.105: "with a gap between the side folds",
@@ -198,11 +197,15 @@ CATEGORY = Category(
         ),
         Param(
             "back_legs",
-            (0.75, 0.7, "none"),
+            (0.75, 0.7),
+            ood=("none",),
             words={0.7: "with long back legs", "none": "without back legs"},
             doc="start of the back legs' hinge on the centre line (none: not folded)",
         ),
     ),
     program=program,
-    ood_doc="sides = 0.095 (the narrowest side folds, range extrapolation) is held out.",
+    ood_doc=(
+        "back_legs = none (the back legs left unfolded: two folds less than every training "
+        "frog) is held out."
+    ),
 )

@@ -14,8 +14,8 @@ Parameters: ``horn`` — the horns' angle away from the reference's 22.5° to th
 lies (the paper line x + y = 1 + brim; 3/4 in the reference, the point's tip reaching the
 centre line); ``back`` — how the back point is finished: folded up behind along the centre
 line (the reference) or left hanging down (a shorter program, as in diagrams that tuck it
-in later). 4 × 4 × 2 = 32 settings; OOD: the most upright horns (+9°, range extrapolation)
-never appear in training (8 settings, 25 %).
+in later). OOD: a structural holdout, stated in ``ood_doc`` (``learn2fold tasks list``
+prints it).
 """
 
 from __future__ import annotations
@@ -79,8 +79,7 @@ CATEGORY = Category(
     params=(
         Param(
             "horn",
-            (0.0, 4.5, -4.5),
-            ood=(9.0,),
+            (0.0, 4.5, -4.5, 9.0),
             words={
                 4.5: "with upright horns",
                 -4.5: "with wide horns",
@@ -96,8 +95,11 @@ CATEGORY = Category(
                 0.85: "with a narrow brim",
             },
         ),
-        Param("back", ("up", "down"), words={"down": "with the back point left down"}),
+        Param("back", ("up",), ood=("down",), words={"down": "with the back point left down"}),
     ),
     program=program,
-    ood_doc="horn = +9° (horns more upright than any in training) is held out.",
+    ood_doc=(
+        "back = down (the back point left hanging: a fold less than every training helmet) is"
+        " held out."
+    ),
 )

@@ -21,8 +21,8 @@ Parameters: ``neck`` — where the neck's reverse-fold line crosses the narrowed
 the distance along it from the waist (the crane's reference √(2+√2)/4 ≈ 0.462 puts the
 neck at 45°); ``tail`` — the angle between the raised tail and the body's axis (degrees,
 the flapping bird's construction); ``wings`` — the fraction of the petal's hinge→tip
-distance at which the wings are folded down. 4 × 2 × 2 = 16 settings; OOD: a neck
-reverse-folded lower than any in training (neck = 0.40, 4 settings, 25 %).
+distance at which the wings are folded down. OOD: a structural holdout, stated in
+``ood_doc`` (``learn2fold tasks list`` prints it).
 Tried and not used: the tail by an *outside* reverse fold (Level-0 finds no layer order
 for it around the unnarrowed flap).
 """
@@ -92,27 +92,28 @@ def neck_head_tail(neck: float, tail: float) -> list[S]:
 
 
 def program(p: Setting) -> list[S]:
-    wings = float(p["wings"])
-    return [
-        *neck_head_tail(float(p["neck"]), float(p["tail"])),
-        _wing(wings, (0, 0), "valley"),
-        _wing(wings, (1, 1), "mountain"),
-    ]
+    steps = neck_head_tail(float(p["neck"]), float(p["tail"]))
+    if p["wings"] != "none":
+        steps += wings_down(float(p["wings"]))
+    return steps
+
+
+def wings_down(s: float) -> list[S]:
+    """Both wings folded down, front (V) and back (M), at fraction ``s`` of the way from
+    the hinge to the tip (shared with :mod:`.dove`)."""
+    return [_wing(s, (0, 0), "valley"), _wing(s, (1, 1), "mountain")]
 
 
 #: The body's parameters (:func:`neck_head_tail`), shared with :mod:`.dove`.
 NECK = Param(
     "neck",
-    (Q_REF, 0.43, 0.50),
-    ood=(0.40,),
+    (Q_REF, 0.43, 0.50, 0.40),
     words={
         0.43: "with a slightly low neck",
         0.50: "with a tall neck",
         0.40: "with a low neck",
     },
 )
-#: The OOD note of every category that takes ``NECK`` (its held-out value).
-NECK_OOD_DOC = "neck = 0.40 (a neck reverse-folded lower than any in training) is held out."
 
 TAIL = Param(
     "tail",
@@ -125,7 +126,7 @@ CATEGORY = Category(
     name="long_tail_bird",
     tier="complex",
     title="Long-tailed bird",
-    nouns=("long-tailed bird", "pheasant", "bird with a long tail"),
+    nouns=("long-tailed bird", "pheasant", "bird of paradise"),
     source=__doc__ or "",
     final="flat",
     params=(
@@ -134,7 +135,9 @@ CATEGORY = Category(
         Param(
             "wings",
             (0.15, 0.25),
+            ood=("none",),
             words={
+                "none": "with the wings left up",
                 0.15: "with the wings folded down",
                 0.25: "with the wings folded down farther out",
             },
@@ -142,5 +145,5 @@ CATEGORY = Category(
         ),
     ),
     program=program,
-    ood_doc=NECK_OOD_DOC,
+    ood_doc="wings = none (the wings left up: two folds less than every training bird) is held out.",
 )

@@ -15,7 +15,8 @@ Parameters: ``wall`` — how far from the blintzed square's centre line the wall
 (¼ of the sheet = the sides folded to the centre, as in the diagram; other values make a
 deeper or shallower box); ``diagonals`` and ``book`` — whether the first precreases
 (diagonals, midlines) are made; ``unfold`` — whether two opposite blintz flaps are
-unfolded at the end. OOD: the shallowest walls, 0.15.
+unfolded at the end. OOD: a structural holdout, stated in ``ood_doc`` (``learn2fold tasks
+list`` prints it).
 """
 
 from __future__ import annotations
@@ -77,8 +78,7 @@ CATEGORY = Category(
     params=(
         Param(
             "wall",
-            (0.25, 0.2, 0.3),
-            ood=(0.15,),
+            (0.25, 0.2, 0.3, 0.15),
             words={0.2: "with low walls", 0.3: "with high walls", 0.15: "with very low walls"},
             doc="distance of the wall lines from the centre lines (¼: sides to the centre)",
         ),
@@ -87,5 +87,9 @@ CATEGORY = Category(
         Param("unfold", (True, False), words={False: "with all four flaps still folded in"}),
     ),
     program=program,
-    ood_doc="wall = 0.15 (the lowest walls, range extrapolation) is held out.",
+    ood_doc=(
+        "a box without any of the first precreases (diagonals = no with book = no): each is "
+        "left out alone in training, never both."
+    ),
+    ood_combos=({"diagonals": False, "book": False},),
 )

@@ -23,8 +23,8 @@ are q × q, the arms' size follows, and below 1/4 a window opens in the middle; 
 and the double squash has no layer order); ``book`` — whether both
 book folds (the centre lines) are precreased first, as many diagrams start; ``diagonals``
 — whether both diagonals are precreased first (guide creases for the squashes). 6 × 2 × 2 =
-24 settings; OOD: the narrowest strip (q = 0.18, range extrapolation) never appears in
-training (4 settings, 17 %).
+24 settings; OOD: a structural holdout, stated in ``ood_doc`` (``learn2fold tasks list``
+prints it).
 """
 
 from __future__ import annotations
@@ -116,8 +116,7 @@ CATEGORY = Category(
     params=(
         Param(
             "strip",
-            (0.25, 0.2, 0.22, 0.23, 0.24),
-            ood=(0.18,),
+            (0.25, 0.2, 0.22, 0.23, 0.24, 0.18),
             words={
                 0.2: "with an open centre",
                 0.22: "with a small open centre",
@@ -130,5 +129,9 @@ CATEGORY = Category(
         Param("diagonals", (False, True), words={True: "with the diagonals precreased"}),
     ),
     program=program,
-    ood_doc="strip = 0.18 (a cupboard narrower than any in training: a wider open centre) is held out.",
+    ood_doc=(
+        "both precrease sets before the collapse (book = yes with diagonals = yes): each is "
+        "seen in training alone, never together."
+    ),
+    ood_combos=({"book": True, "diagonals": True},),
 )

@@ -20,8 +20,8 @@ Parameters: ``hull`` — the hull band's height (distance of its fold line from 
 waterline); ``sail`` — ``full`` (no sail fold), ``mast`` (folded on the altitude) or
 ``raked`` (folded on a line from the top point to a waterline point 0.1 off the mast);
 ``ends`` — ``flared`` (the band's ends stick out) or ``flush`` (folded behind along the
-sail's sides). 5 × 3 × 2 = 30 settings; OOD: hull = 0.16, the tallest band (range
-extrapolation; 6 settings, 20 %).
+sail's sides). OOD: a structural holdout, stated in ``ood_doc`` (``learn2fold tasks list``
+prints it).
 """
 
 from __future__ import annotations
@@ -96,8 +96,7 @@ CATEGORY = Category(
     params=(
         Param(
             "hull",
-            (0.07, 0.09, 0.11, 0.13),
-            ood=(0.16,),
+            (0.07, 0.09, 0.11, 0.13, 0.16),
             words={
                 0.07: "with a low hull",
                 0.11: "with a tall hull",
@@ -114,5 +113,9 @@ CATEGORY = Category(
         Param("ends", ("flared", "square"), words={"square": "with square hull ends"}),
     ),
     program=program,
-    ood_doc="hull = 0.16 (the tallest hull band, range extrapolation) is held out.",
+    ood_doc=(
+        "a full triangular sail with square hull ends (sail = full with ends = square): "
+        "each is seen in training, never together."
+    ),
+    ood_combos=({"sail": "full", "ends": "square"},),
 )

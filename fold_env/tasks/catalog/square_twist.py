@@ -14,7 +14,8 @@ Parameters: ``r`` — the diamond's half-diagonal (pleat width); ``centre`` — 
 centre shifted along the edges (the pleats stay axis-parallel, the twist stays at 45°: the
 off-45° twists with axis-parallel pleats are the unfoldable "bad twists" of models.md);
 ``side`` — the twist folded towards the front (diamond V) or the back (every label
-swapped). OOD: the narrow twist r = 0.15 never appears in training.
+swapped). OOD: a structural holdout, stated in ``ood_doc`` (``learn2fold tasks list``
+prints it).
 """
 
 from __future__ import annotations
@@ -32,7 +33,20 @@ def program(p: Setting) -> list[S]:
     cx, cy = 0.5 + dx, 0.5 + dy
     e, n, w, s = (cx + r, cy), (cx, cy + r), (cx - r, cy), (cx, cy - r)
     v, m = ("V", "M") if p["side"] == "front" else ("M", "V")
+    # A finer grid (as diagrams that start from a precreased 8x8 grid): the half lines
+    # between the twist's grid lines, precreased first; they stay flat in the twist.
+    fine = [
+        *(
+            S("precrease", ((x, 0), (x, 1)), moving=(1, 0.5), note="fine grid")
+            for x in (cx - r / 2, cx + r / 2)
+        ),
+        *(
+            S("precrease", ((0, y), (1, y)), moving=(0.5, 1), note="fine grid")
+            for y in (cy - r / 2, cy + r / 2)
+        ),
+    ]
     steps = [
+        *(fine if p["grid"] == "fine" else []),
         # The grid lines the twist runs on (the 4×4 grid when centred with r = 1/4).
         *(
             S("precrease", ((x, 0), (x, 1)), moving=(1, 0.5), note="grid")
@@ -70,14 +84,13 @@ CATEGORY = Category(
     name="square_twist",
     tier="intermediate",
     title="Square twist",
-    nouns=("square twist", "twist fold", "square twist tessellation"),
+    nouns=("square twist", "twist fold", "single square twist"),
     source=__doc__ or "",
     final="flat",
     params=(
         Param(
             "r",
-            (0.25, 0.2, 0.3),
-            ood=(0.15,),
+            (0.25, 0.2, 0.3, 0.15),
             words={
                 0.2: "with narrow pleats",
                 0.3: "with wide pleats",
@@ -95,7 +108,19 @@ CATEGORY = Category(
             ("front", "back"),
             words={"back": "twisted towards the back"},
         ),
+        Param(
+            "grid",
+            ("twist",),
+            ood=("fine",),
+            words={"fine": "on a finer precreased grid"},
+            doc="precrease only the twist's grid lines, or also the half lines between them",
+        ),
     ),
     program=program,
-    ood_doc="r = 0.15 (the narrowest twist, range extrapolation) is held out.",
+    ood_doc=(
+        "grid = fine (the half lines between the grid lines precreased too: a crease "
+        "structure with four more lines than every training twist) is held out. The centre "
+        "offsets and the twist's side do not change the crease structure (side swaps only "
+        "the labels), so neither can be a structural holdout."
+    ),
 )

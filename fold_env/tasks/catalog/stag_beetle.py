@@ -27,8 +27,8 @@ edge, as the distance along it from the waist (the crane's √(2+√2)/4 ≈ 0.4
 at 45°; larger is steeper: 0.462, 0.47, 0.48); ``hooks`` — how far from a mandible's tip
 its hook's reverse fold crosses the spine (paper units); ``body`` — the distance along
 the wings' spine from the hinge to the line they are folded down along (a longer body
-for a smaller value). 4 × 2 × 3 = 24 settings; OOD: mandibles reverse-folded lower and
-wider than any in training (mandibles = 0.45, 6 settings, 25 %). A wing line nearer the
+for a smaller value). OOD: a structural holdout, stated in ``ood_doc`` (``learn2fold tasks
+list`` prints it). A wing line nearer the
 hinge (body = 0.08) is refused for the back wing with the mandibles at 0.462 or steeper
 ("nothing holds the moving part"), so the body's values start at 0.10. The last step
 turns the model 45° so that it is seen upright (as the sailboat's).
@@ -55,7 +55,8 @@ _HINGE = np.array([-1.0, 1.0]) / R2
 
 def program(p: Setting) -> list[S]:
     tn = T16
-    q, t, d = float(p["mandibles"]), float(p["hooks"]), float(p["body"])
+    q, d = float(p["mandibles"]), float(p["body"])
+    t = 0.1 if p["hooks"] == "none" else float(p["hooks"])
     # The hook of the flap with tip (1, 0): through the spine point (1 − t, t), 30° off the
     # paper vertical; the flap with tip (0, 1) is its mirror image in y = x.
     hook = np.array([1 - t, t])
@@ -64,7 +65,7 @@ def program(p: Setting) -> list[S]:
     # parallel to the hinge; a point near the tip moves.
     w1, w2 = _SW + d * _SPINE, _SW + d * _SPINE + 0.1 * _HINGE
     tip = _SW + 0.45 * _SPINE + 0.01 * _HINGE
-    return [
+    steps = [
         *BIRD_BASE,
         S("turn_over", note="bird base seen from the front"),
         # Narrow both lower flaps, 11.25° from their tips, both layers (as the crane).
@@ -88,20 +89,22 @@ def program(p: Setting) -> list[S]:
         _flap("mountain", (_exact(1 - w1), _exact(1 - w2)), _exact(1 - tip), "body"),
         S("rotate", angle=45.0, note="body upright, mandibles up"),
     ]
+    if p["hooks"] == "none":  # the mandibles' tips left straight
+        steps = [s for s in steps if s.note != "hook"]
+    return steps
 
 
 CATEGORY = Category(
     name="stag_beetle",
     tier="complex",
     title="Stag beetle (bird base)",
-    nouns=("stag beetle", "beetle", "insect with mandibles"),
+    nouns=("stag beetle", "beetle", "pincer beetle"),
     source=__doc__ or "",
     final="flat",
     params=(
         Param(
             "mandibles",
-            (Q_REF, 0.47, 0.48),
-            ood=(0.45,),
+            (Q_REF, 0.47, 0.48, 0.45),
             words={
                 0.47: "with raised mandibles",
                 0.48: "with steep mandibles",
@@ -112,7 +115,8 @@ CATEGORY = Category(
         Param(
             "hooks",
             (0.10, 0.13),
-            words={0.10: "with small hooks", 0.13: "with big hooks"},
+            ood=("none",),
+            words={0.10: "with small hooks", 0.13: "with big hooks", "none": "without hooks"},
             doc="distance of the hooks' reverse fold from the mandible's tip (paper units)",
         ),
         Param(
@@ -124,7 +128,7 @@ CATEGORY = Category(
     ),
     program=program,
     ood_doc=(
-        "mandibles = 0.45 (mandibles reverse-folded lower and wider than any in training) "
-        "is held out."
+        "hooks = none (the mandibles' tips left straight: two reverse folds less than every "
+        "training beetle) is held out."
     ),
 )

@@ -14,8 +14,7 @@ same for the head (1/16 in the reference; ``0`` leaves the head unfolded). Every
 the kite and of the narrowing runs through (0, 0), so each layer near the spine is a
 linear image of the paper there: the paper point (s, s·tan 3π/16) lies on the 45° line
 through the spine point (s, s) for every s, which is why one formula serves every setting.
-6 × 5 = 30 settings; OOD: the longest neck (s = 9/16, range extrapolation) never appears
-in training (5 settings, 17 %).
+OOD: a structural holdout, stated in ``ood_doc`` (``learn2fold tasks list`` prints it).
 """
 
 from __future__ import annotations
@@ -55,14 +54,13 @@ CATEGORY = Category(
     name="swan",
     tier="simple",
     title="Swan",
-    nouns=("swan", "bird", "goose"),
+    nouns=("swan", "paper swan", "goose"),
     source=__doc__ or "",
     final="flat",
     params=(
         Param(
             "neck",
-            (0.4375, 0.375, 0.40625, 0.46875, 0.5),
-            ood=(0.5625,),
+            (0.4375, 0.375, 0.40625, 0.46875, 0.5, 0.5625),
             words={
                 0.375: "with a short neck",
                 0.40625: "with a shortish neck",
@@ -73,7 +71,8 @@ CATEGORY = Category(
         ),
         Param(
             "head",
-            (0.0625, 0.0, 0.09375, 0.125, 0.03125),
+            (0.0625, 0.09375, 0.125, 0.03125),
+            ood=(0.0,),
             words={
                 0.03125: "with a short head",
                 0.0: "without a head fold",
@@ -83,5 +82,5 @@ CATEGORY = Category(
         ),
     ),
     program=program,
-    ood_doc="neck = 9/16 (a spine point farther out than any in training: a longer neck) is held out.",
+    ood_doc="head = 0 (no head fold: a reverse fold less than every training swan) is held out.",
 )

@@ -26,8 +26,8 @@ Parameters: ``corner`` — the height on the centre line the bottom corners are 
 (½ = the top point, as in the diagram; lower = corners short of the top, so the diamond
 is shorter and the petals blunter); ``overlap`` — how far each side point is folded past
 the centre line (a share of the side sheet width ½); ``back`` — whether the back is folded
-too (corners and sides). 3 × 5 × 2 = 30 settings; OOD: overlap 0.075, the deepest
-overlap (range extrapolation; 6 settings, 20 %).
+too (corners and sides). OOD: a structural holdout, stated in ``ood_doc`` (``learn2fold
+tasks list`` prints it).
 """
 
 from __future__ import annotations
@@ -158,8 +158,7 @@ CATEGORY = Category(
         ),
         Param(
             "overlap",
-            (0.01, 0.025, 0.04, 0.055),
-            ood=(0.075,),
+            (0.01, 0.025, 0.04, 0.055, 0.075),
             words={
                 0.01: "with the sides just overlapping",
                 0.04: "with the sides well overlapped",
@@ -172,8 +171,10 @@ CATEGORY = Category(
     ),
     program=program,
     ood_doc=(
-        "overlap = 0.075 (the side points folded furthest past the centre line, close to "
-        "the bound where the second side fold would catch the first; range extrapolation) "
-        "is held out."
+        "the corners folded to the top point on a tulip folded front and back (corner = 0.5 "
+        "with back = yes): each is seen in training, never together. Folded on the front "
+        "only, a tulip's token program is the waterbomb's, so the front-only option is no "
+        "structural holdout."
     ),
+    ood_combos=({"corner": 0.5, "back": True},),
 )

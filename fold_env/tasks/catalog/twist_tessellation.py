@@ -18,7 +18,8 @@ family (twist folds on a precreased grid) that is exact.
 
 Parameters: ``layout`` — the number of twists along x and y (``"2x1"`` = two twists side
 by side); ``r`` — the diamond's half-diagonal as a fraction of the block's shorter side
-(0.25 is the classic 4 × 4-grid twist). OOD: the narrowest diamond, r = 0.15. Wider
+(0.25 is the classic 4 × 4-grid twist). OOD: a structural holdout, stated in ``ood_doc``
+(``learn2fold tasks list`` prints it). Wider
 diamonds (r = 0.27, 0.3) fold validly in line mode, but with more than one twist their
 final collapse has no token grounding yet (the completion search finds no single collapse
 that reproduces it), so they are not in the suite.
@@ -144,9 +145,9 @@ CATEGORY = Category(
     params=(
         Param(
             "layout",
-            ("1x1", "2x1", "3x1", "2x2"),
+            ("2x1", "2x2"),
+            ood=("3x1",),
             words={
-                "1x1": "with a single twist",
                 "2x1": "with two twists side by side",
                 "3x1": "with a row of three twists",
                 "2x2": "with four twists in a square",
@@ -154,8 +155,7 @@ CATEGORY = Category(
         ),
         Param(
             "r",
-            (0.25, 0.22, 0.2),
-            ood=(0.15,),
+            (0.25, 0.22, 0.2, 0.15),
             words={
                 0.22: "with slightly small twists",
                 0.2: "with small twists",
@@ -165,7 +165,9 @@ CATEGORY = Category(
     ),
     program=program,
     ood_doc=(
-        "r = 0.15 (diamonds narrower than any in training) is held out. r = 0.35 was tried: "
-        "the pleats of neighbouring twists then have no layer order."
+        "layout = 3x1 (a row of three twists: another number of twists than any training "
+        "tessellation) is held out. A single twist (1x1) is not a layout: it is the square "
+        "twist category's centred twist, and one sheet may not be in two categories. r = "
+        "0.35 was tried: the pleats of neighbouring twists then have no layer order."
     ),
 )

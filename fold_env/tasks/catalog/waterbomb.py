@@ -15,8 +15,8 @@ before the tucks.
 Parameters: ``corner`` — the height on the centre line the bottom corners are folded to
 (½ = the top point, as in the diagram; lower = corners short of the top); ``sides`` — the
 side points folded to the centre line (``centre``), short of it (``short``), or not at
-all (``none``); ``back`` — whether the back is folded too. OOD: corners folded to 0.35 (the
-lowest height, range extrapolation).
+all (``none``); ``back`` — whether the back is folded too. OOD: a structural holdout,
+stated in ``ood_doc`` (``learn2fold tasks list`` prints it).
 """
 
 from __future__ import annotations
@@ -132,8 +132,7 @@ CATEGORY = Category(
     params=(
         Param(
             "corner",
-            (0.5, 0.45, 0.42),
-            ood=(0.35,),
+            (0.5, 0.45, 0.42, 0.35),
             words={
                 0.45: "with the corners just short of the top",
                 0.42: "with the corners well short of the top",
@@ -143,11 +142,15 @@ CATEGORY = Category(
         ),
         Param(
             "sides",
-            ("centre", "short", "none"),
+            ("centre", "short"),
+            ood=("none",),
             words={"short": "with the sides folded part way in", "none": "without the side folds"},
         ),
         Param("back", (True, False), words={False: "folded on the front only"}),
     ),
     program=program,
-    ood_doc="corner = 0.35 (the lowest corner height, range extrapolation) is held out.",
+    ood_doc=(
+        "sides = none (the side points left unfolded: folds less than every training "
+        "waterbomb) is held out."
+    ),
 )
