@@ -18,9 +18,9 @@ from collections.abc import Sequence
 from fold_env import __version__
 from fold_env.cp.errors import CreasePatternError
 
-from .commands import check, convert, data, fold, info, render, render_cp, tasks
+from .commands import check, convert, data, evaluate, fold, info, render, render_cp, tasks, train
 
-COMMANDS = (info, check, convert, render_cp, fold, render, tasks, data)
+COMMANDS = (info, check, convert, render_cp, fold, render, tasks, data, train, evaluate)
 
 EXIT_OK, EXIT_NEGATIVE, EXIT_BAD_INPUT = 0, 1, 2
 

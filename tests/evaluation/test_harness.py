@@ -1,0 +1,108 @@
+"""The evaluation harness: metrics on hand-made episodes, resume, the oracle's scores."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from agents.evaluation.harness import EvalConfig, evaluate, plan_episodes
+from agents.evaluation.metrics import action_tokens, episode_metrics, summarize
+from fold_env.sim.actions import FoldAction
+
+
+def A(text: str) -> FoldAction:
+    return FoldAction.from_text(text)
+
+
+def test_tokens_and_episode_counts_on_a_hand_made_episode() -> None:
+    assert action_tokens(A("valley e3 left all 180")) == [
+        "op:valley",
+        "edge:3",
+        "side:left",
+        "scope:all",
+        "angle:180",
+    ]
+    assert action_tokens(A("stop - - - -")) == []
+    expert = [A("valley e3 left all 180"), A("mountain e5 right flap 180"), A("stop - - - -")]
+    # Two proposals: one valid and equal to the first expert step, one invalid.
+    acts = [A("valley e3 left all 180"), A("valley e4 left all 180"), A("stop - - - -")]
+    aff = np.array([0, 0, 0, 1, 0, 0], bool)
+    exp_aff = np.array([0, 0, 0, 1, 0, 1], bool)
+    m = episode_metrics(acts, [True, False, True], aff, expert, exp_aff, 0.5)
+    assert (m["tp"], m["n_pred"], m["n_ref"]) == (5, 5, 10)
+    assert m["edge_iou"] == pytest.approx(0.5)
+    assert (m["steps"], m["valid_steps"], m["all_valid"], m["success"]) == (3, 2, False, False)
+
+
+def test_summary_macro_averages_over_categories() -> None:
+    def row(cat: str, tp: int, npred: int, nref: int, ok: bool) -> dict:
+        return {
+            "category": cat,
+            "tp": tp,
+            "n_pred": npred,
+            "n_ref": nref,
+            "edge_iou": 1.0 if ok else 0.0,
+            "success": ok,
+            "steps": 4,
+            "valid_steps": 4 if ok else 2,
+            "all_valid": ok,
+            "goal_dist": 0.0 if ok else 0.5,
+        }
+
+    rows = [row("a", 4, 4, 4, True)] * 3 + [row("b", 1, 4, 2, False)]
+    s = summarize(rows, n_boot=50)
+    # Category a: P = R = 1; b: P = 1/4, R = 1/2. Macro: P = 0.625, R = 0.75.
+    assert s["precision"]["value"] == pytest.approx(0.625)
+    assert s["recall"]["value"] == pytest.approx(0.75)
+    f1_b = 2 * 0.25 * 0.5 / 0.75
+    assert s["f1"]["value"] == pytest.approx((1 + f1_b) / 2)
+    assert s["cat_sr"]["value"] == pytest.approx(0.5)  # 1.0 and 0.0: not 3/4
+    assert s["traj_sr"]["value"] == pytest.approx(0.75)
+    assert s["step_valid"]["value"] == pytest.approx(14 / 16) and s["step_valid"]["n"] == 16
+    assert s["goal_dist"]["value"] == pytest.approx(0.125)
+    for m in s.values():
+        assert m["ci"][0] <= m["value"] <= m["ci"][1]
+
+
+def _strip(summary: dict) -> dict:
+    return {k: v for k, v in summary.items() if k != "meta"}
+
+
+def test_a_killed_run_resumes_to_the_same_summary(tmp_path: Path) -> None:
+    full = evaluate(EvalConfig("expert", "val", runs=2, limit=4), tmp_path / "full")
+    part = tmp_path / "part"
+    evaluate(EvalConfig("expert", "val", runs=2, limit=2), part)  # "killed" half way
+    with (part / "episodes.jsonl").open("a") as fh:
+        fh.write('{"method": "expert", "prompt_id": "torn')  # a line cut by the kill
+    resumed = evaluate(EvalConfig("expert", "val", runs=2, limit=4), part)
+    assert resumed["meta"]["ran_now"] == 4 and resumed["meta"]["episodes"] == 8
+    assert _strip(resumed) == _strip(full)
+    lines = (part / "episodes.jsonl").read_text().splitlines()
+    records = [json.loads(x) for x in lines if x.startswith("{") and x.endswith("}")]
+    assert len({(r["prompt_id"], r["run"]) for r in records}) == 8
+
+
+def test_the_oracle_scores_one_and_files_are_written(tmp_path: Path) -> None:
+    s = evaluate(EvalConfig("expert", "test_ood", runs=1, limit=3), tmp_path)
+    o = s["overall"]
+    for m in ("precision", "recall", "f1", "edge_iou", "cat_sr", "traj_sr", "step_valid"):
+        assert o[m]["value"] == pytest.approx(1.0), m
+    assert o["goal_dist"]["value"] == 0.0
+    for f in ("summary.json", "summary.csv", "summary.md", "main.png", "tiers.png"):
+        assert (tmp_path / f).stat().st_size > 0
+    ep = json.loads((tmp_path / "episodes.jsonl").read_text().splitlines()[0])
+    for key in ("prompt", "instance", "actions", "valid", "reasons", "final_state_hash", "seconds"):
+        assert key in ep
+
+
+def test_plan_takes_the_split_s_prompts() -> None:
+    from fold_env.tasks.suite import instance_split
+
+    plan = plan_episodes(EvalConfig("random", "test_iid", runs=2, limit=5))
+    assert len(plan) == 10 and {r for _, r in plan} == {0, 1}
+    assert {instance_split(p["instance"]) for p, _ in plan} == {"test_iid"}
+    with pytest.raises(ValueError, match="split"):
+        EvalConfig("random", "nope")
