@@ -22,7 +22,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from fold_env.cp.io.atomic import atomic_write_text
+from fold_env.cp.io.atomic import atomic_write_bytes, atomic_write_text
 
 from .metrics import METRICS, summarize
 
@@ -154,10 +154,8 @@ def _plots(summary: Mapping[str, Any], out: Path) -> None:
 def _card_strips(episodes: Sequence[Mapping[str, Any]], out: Path, *, max_cards: int = 8) -> None:
     """Cards of the first success and the first failure (replayed through Level-0)."""
     import numpy as np
-
     from matplotlib.image import imsave
 
-    from fold_env.cp.io.atomic import atomic_write_bytes
     from fold_env.render.card import state_card
     from fold_env.sim.actions import FoldAction
     from fold_env.sim.level0 import Level0Sim
