@@ -45,3 +45,17 @@ def _expert(options: dict[str, Any]) -> Agent:
 
 
 register_method("expert", _expert, "oracle: replays the reference program (an upper bound)")
+
+
+def _planner(mode: str):
+    def make(options: dict[str, Any]) -> Agent:
+        from ..mpc import make_planner
+
+        return make_planner(mode)
+
+    return make
+
+
+register_method("full", _planner("full"), "Learn2Fold: proposer + Level-0 filter + world model")
+register_method("lm_wm", _planner("lm_wm"), "ablation: proposer + world model, no Level-0")
+register_method("lm", _planner("lm"), "ablation: the proposer's most likely action alone")
