@@ -18,9 +18,35 @@ from collections.abc import Sequence
 from fold_env import __version__
 from fold_env.cp.errors import CreasePatternError
 
-from .commands import check, convert, data, evaluate, fold, info, render, render_cp, tasks, train
+from .commands import (
+    check,
+    convert,
+    data,
+    demo,
+    evaluate,
+    fold,
+    info,
+    render,
+    render_cp,
+    solve,
+    tasks,
+    train,
+)
 
-COMMANDS = (info, check, convert, render_cp, fold, render, tasks, data, train, evaluate)
+COMMANDS = (
+    demo,
+    info,
+    check,
+    convert,
+    render_cp,
+    fold,
+    render,
+    solve,
+    tasks,
+    data,
+    train,
+    evaluate,
+)
 
 EXIT_OK, EXIT_NEGATIVE, EXIT_BAD_INPUT = 0, 1, 2
 

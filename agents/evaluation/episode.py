@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import hashlib
 import time
+from collections.abc import Callable
+from dataclasses import dataclass
 from functools import lru_cache
 from typing import Any
 
@@ -20,12 +22,13 @@ import numpy as np
 from fold_env.envs.origami.reward import goal_distance
 from fold_env.envs.origami.types import EnvTask
 from fold_env.sim.actions import FoldAction, Op
-from fold_env.sim.level0 import Level0Sim
+from fold_env.sim.level0 import Level0Sim, StepResult
+from fold_env.sim.state import FoldState
 
-from ..base import Agent
+from ..base import Agent, Decision
 from .metrics import episode_metrics
 
-__all__ = ["episode_seed", "expert_affected", "run_episode"]
+__all__ = ["Rollout", "episode_seed", "expert_affected", "rollout", "run_episode"]
 
 
 def episode_seed(prompt_id: str, run: int, base_seed: int = 0) -> int:
@@ -54,6 +57,59 @@ def expert_affected(task: EnvTask) -> np.ndarray:
     return _expert_affected_cached(task.id, task)
 
 
+@dataclass
+class Rollout:
+    """What one episode did: the proposed actions with Level-0's verdicts, the agent's
+    traces, the states it went through (the start and one per valid step), and the union
+    of the affected masks."""
+
+    actions: list[FoldAction]
+    valid: list[bool]
+    reasons: list[str]
+    traces: list[dict[str, Any]]
+    states: list[FoldState]
+    affected: np.ndarray
+
+    @property
+    def final(self) -> FoldState:
+        return self.states[-1]
+
+
+def rollout(
+    agent: Agent,
+    task: EnvTask,
+    prompt: str,
+    *,
+    seed: int,
+    max_steps: int,
+    sim: Level0Sim | None = None,
+    on_step: Callable[[int, Decision, StepResult], None] | None = None,
+) -> Rollout:
+    """Run ``agent`` on ``task`` until it stops or has proposed ``max_steps`` actions."""
+    sim = sim or Level0Sim()
+    agent.reset(task, prompt, seed)
+    state = task.start
+    out = Rollout([], [], [], [], [state], np.zeros(task.cp.n_edges, dtype=bool))
+    for k in range(max_steps):
+        decision = agent.act(state)
+        action = decision.action
+        result = sim.step(task.cp, state, action)
+        out.actions.append(action)
+        out.valid.append(bool(result.valid))
+        out.reasons.append(result.reason.value)
+        out.traces.append(decision.trace)
+        if on_step is not None:
+            on_step(k, decision, result)
+        if result.valid:
+            out.affected |= np.asarray(result.mask, dtype=bool)
+            if action.op is not Op.STOP:
+                state = result.next_state
+                out.states.append(state)
+        if action.op is Op.STOP:
+            break
+    return out
+
+
 def run_episode(
     agent: Agent,
     task: EnvTask,
@@ -65,32 +121,14 @@ def run_episode(
     method: str,
     sim: Level0Sim | None = None,
 ) -> dict[str, Any]:
-    """Fold ``task`` with ``agent`` from ``prompt`` (``{"id", "instance", "text"}``)."""
-    sim = sim or Level0Sim()
+    """Fold ``task`` with ``agent`` from ``prompt`` (``{"id", "instance", "text"}``): the
+    harness's JSON record of the episode."""
     t0 = time.perf_counter()
-    agent.reset(task, prompt["text"], seed)
-    state = task.start
-    actions: list[FoldAction] = []
-    valid: list[bool] = []
-    reasons: list[str] = []
-    traces: list[dict[str, Any]] = []
-    affected = np.zeros(task.cp.n_edges, dtype=bool)
-    for _ in range(max_steps):
-        decision = agent.act(state)
-        action = decision.action
-        result = sim.step(task.cp, state, action)
-        actions.append(action)
-        valid.append(bool(result.valid))
-        reasons.append(result.reason.value)
-        traces.append(decision.trace)
-        if result.valid:
-            affected |= np.asarray(result.mask, dtype=bool)
-            state = result.next_state
-        if action.op is Op.STOP:
-            break
+    ro = rollout(agent, task, prompt["text"], seed=seed, max_steps=max_steps, sim=sim)
+    state = ro.final
     d = goal_distance(state.alpha, task.target_alpha, task.creases)
     m = episode_metrics(
-        actions, valid, affected, task.expert_actions or (), expert_affected(task), d
+        ro.actions, ro.valid, ro.affected, task.expert_actions or (), expert_affected(task), d
     )
     return {
         "method": method,
@@ -101,12 +139,12 @@ def run_episode(
         "tier": task.tier,
         "run": run,
         "seed": seed,
-        "actions": [a.to_text() for a in actions],
-        "valid": valid,
-        "reasons": reasons,
-        "stopped": bool(actions and actions[-1].op is Op.STOP),
+        "actions": [a.to_text() for a in ro.actions],
+        "valid": ro.valid,
+        "reasons": ro.reasons,
+        "stopped": bool(ro.actions and ro.actions[-1].op is Op.STOP),
         "final_state_hash": state.evolve(t=0).key.hex()[:32],
         **m,
         "seconds": round(time.perf_counter() - t0, 4),
-        "trace": traces,
+        "trace": ro.traces,
     }

@@ -1,0 +1,68 @@
+"""``learn2fold solve FILE [--json] [--out E.fold] [--gif E.gif] [--program P.json]``.
+
+Crease pattern in, verified folding instructions out: the full Learn2Fold agent (the
+shipped proposer and world model, every step checked by Level-0) folds your flat-foldable
+crease pattern into its own M/V assignment, folded flat. Prints each step and the result;
+``--json`` prints one object with ``success``, ``steps``, ``goal_dist``, ``step_valid``
+and ``seconds``. ``--program`` writes the token program, which ``learn2fold fold FILE
+--program P.json`` replays; ``--out`` the multi-frame FOLD episode; ``--gif`` the 3-D
+folding animated. Exit 0 when the target is reached, 1 when not, 2 on bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "solve",
+        help="the full agent folds your crease pattern: CP in, verified folding sequence out",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("file", help="a flat-foldable crease pattern (.fold .cp .opx .svg)")
+    p.add_argument("--prompt", default="Fold this crease pattern flat.", help="the text goal")
+    p.add_argument("--max-steps", type=int, default=None, help="proposed actions at most")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", metavar="E.fold", help="write the multi-frame FOLD episode")
+    p.add_argument("--gif", metavar="E.gif", help="write the 3-D folding as an animated GIF")
+    p.add_argument("--program", metavar="P.json", help="write the token program (JSON)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.max_steps is not None and args.max_steps < 1:
+        print("learn2fold solve: error: --max-steps must be at least 1", file=sys.stderr)
+        return 2
+    from agents.solve import solve, user_task, write_outputs
+    from fold_env.envs.origami.generator import TaskSelectionError
+
+    try:
+        task = user_task(args.file)
+    except TaskSelectionError as exc:
+        print(f"learn2fold solve: error: {exc}", file=sys.stderr)
+        return 2
+
+    def show(k, decision, result):  # one line per proposed step
+        if not args.json:
+            verdict = "ok" if result.valid else result.reason.value
+            score = decision.trace.get("score")
+            extra = "" if score is None else f"  score {score:.3f}"
+            print(f"{k + 1:>3}. {decision.action.to_text():<32} {verdict}{extra}")
+
+    report = solve(task, prompt=args.prompt, seed=args.seed, max_steps=args.max_steps, on_step=show)
+    write_outputs(report, fold=args.out, program=args.program, gif=args.gif)
+    s = report.summary()
+    if args.json:
+        print(json.dumps(s))
+    else:
+        print(
+            f"{'reached the target' if s['success'] else 'did not reach the target'}: "
+            f"{s['steps']} steps, goal distance {s['goal_dist']}, step validity "
+            f"{s['step_valid']}, {s['seconds']} s"
+        )
+    return 0 if report.success else 1
