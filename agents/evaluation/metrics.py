@@ -2,13 +2,16 @@
 
 Per episode (:func:`episode_metrics`, from what the harness records):
 
-* **tokens** — each proposed action is a set of slot tokens ``op:valley``, ``edge:17``,
+* **tokens** — each action is a set of slot tokens ``op:valley``, ``edge:17``,
   ``side:left``, ``scope:flap``, ``angle:180`` (slots the op does not use are NONE and are
-  not tokens; ``stop`` is not counted); the episode's *predicted* tokens are the multiset
-  over its valid executed actions, the *reference* tokens the multiset over the expert
-  program. ``tp`` is the size of the multiset intersection. Token matching is per slot,
-  order-free: it scores how much of the expert's vocabulary an episode used, as the
-  paper's "structured action tokens under the unified schema" do;
+  not tokens; ``stop`` has none). Tokens are compared *step by step*: the k-th executed
+  (valid) action against the k-th action of the expert program; ``tp`` counts the tokens
+  the two share, summed over the steps both have; every token of an executed action is
+  predicted (``n_pred``), every token of an expert action is reference (``n_ref``), so
+  extra steps cost precision and missing ones recall. (An order-free bag of tokens was
+  tried first: the uniform random agent scored F1 ≈ 0.4 on it, since a few tokens —
+  ``op:valley``, ``scope:all``, ``angle:180`` — fill most programs; aligned by step it
+  scores what a policy gets right where it matters);
 * **edge IoU** — |A ∩ B| / |A ∪ B| of the edges the episode's executed actions changed (the
   union of the simulator's affected masks) and the edges the expert program changes
   (1 when both are empty);
@@ -29,7 +32,6 @@ mix stays fixed; percentile interval over ``n_boot`` resamples, seeded).
 
 from __future__ import annotations
 
-from collections import Counter
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -69,17 +71,19 @@ def episode_metrics(
 ) -> dict[str, Any]:
     """One episode's counts (see the module docstring). ``affected`` / ``expert_affected``:
     bool per CP edge, the union of the executed / expert steps' affected masks."""
-    pred = Counter(t for a, ok in zip(actions, valid, strict=True) if ok for t in action_tokens(a))
-    ref = Counter(t for a in expert_actions for t in action_tokens(a))
-    tp = sum((pred & ref).values())
+    pred = [set(action_tokens(a)) for a, ok in zip(actions, valid, strict=True) if ok]
+    ref = [set(action_tokens(a)) for a in expert_actions]
+    pred = [t for t in pred if t]  # stop has no tokens and is no step of the sequence
+    ref = [t for t in ref if t]
+    tp = sum(len(p & r) for p, r in zip(pred, ref, strict=False))
     a, b = np.asarray(affected, bool), np.asarray(expert_affected, bool)
     union = int(np.count_nonzero(a | b))
     iou = 1.0 if union == 0 else int(np.count_nonzero(a & b)) / union
     n_valid = int(sum(bool(v) for v in valid))
     return {
         "tp": tp,
-        "n_pred": sum(pred.values()),
-        "n_ref": sum(ref.values()),
+        "n_pred": sum(len(p) for p in pred),
+        "n_ref": sum(len(r) for r in ref),
         "edge_iou": iou,
         "success": bool(goal_distance == 0.0),
         "steps": len(actions),

@@ -27,14 +27,21 @@ def test_tokens_and_episode_counts_on_a_hand_made_episode() -> None:
     ]
     assert action_tokens(A("stop - - - -")) == []
     expert = [A("valley e3 left all 180"), A("mountain e5 right flap 180"), A("stop - - - -")]
-    # Two proposals: one valid and equal to the first expert step, one invalid.
-    acts = [A("valley e3 left all 180"), A("valley e4 left all 180"), A("stop - - - -")]
+    # Step 1 equals the expert's, an invalid proposal is skipped, step 2 shares only
+    # its side with the expert's step 2, and a third step has no expert step to match.
+    acts = [
+        A("valley e3 left all 180"),
+        A("valley e4 left all 180"),
+        A("valley e7 right all 90"),
+        A("turn_over - - - -"),
+        A("stop - - - -"),
+    ]
     aff = np.array([0, 0, 0, 1, 0, 0], bool)
     exp_aff = np.array([0, 0, 0, 1, 0, 1], bool)
-    m = episode_metrics(acts, [True, False, True], aff, expert, exp_aff, 0.5)
-    assert (m["tp"], m["n_pred"], m["n_ref"]) == (5, 5, 10)
+    m = episode_metrics(acts, [True, False, True, True, True], aff, expert, exp_aff, 0.5)
+    assert (m["tp"], m["n_pred"], m["n_ref"]) == (5 + 1, 5 + 5 + 1, 10)
     assert m["edge_iou"] == pytest.approx(0.5)
-    assert (m["steps"], m["valid_steps"], m["all_valid"], m["success"]) == (3, 2, False, False)
+    assert (m["steps"], m["valid_steps"], m["all_valid"], m["success"]) == (5, 4, False, False)
 
 
 def test_summary_macro_averages_over_categories() -> None:
