@@ -59,3 +59,44 @@ def _planner(mode: str):
 register_method("full", _planner("full"), "Learn2Fold: proposer + Level-0 filter + world model")
 register_method("lm_wm", _planner("lm_wm"), "ablation: proposer + world model, no Level-0")
 register_method("lm", _planner("lm"), "ablation: the proposer's most likely action alone")
+
+
+def _rl(algo: str):
+    def make(options: dict[str, Any]) -> Agent:
+        from ..rl.agent import RLAgent
+
+        agent = RLAgent(algo, checkpoints=options.get("rl_checkpoints"))
+        agent.check_checkpoints()  # every tier's policy, or the commands that train them
+        return agent
+
+    return make
+
+
+register_method("ppo", _rl("ppo"), "baseline: PPO tier policy (SB3, graph extractor), greedy")
+register_method(
+    "maskable_ppo",
+    _rl("maskable_ppo"),
+    "baseline: MaskablePPO tier policy (sb3-contrib, factorized masks), greedy",
+)
+
+
+def _rollback(options: dict[str, Any]) -> Agent:
+    from ..rollback import make_rollback
+
+    return make_rollback()
+
+
+register_method(
+    "rollback",
+    _rollback,
+    "baseline: BrickGPT-style rejection sampling and rollback on the proposer",
+)
+
+
+def _llm(options: dict[str, Any]) -> Agent:
+    from ..llm.agent import make_llm
+
+    return make_llm(options)
+
+
+register_method("llm", _llm, "baseline: a prompted LLM (--llm-url, --llm-model; key from env)")

@@ -3,7 +3,9 @@
 The loop is the env's, without the env's observation work: the agent is reset with the
 task and the prompt, then asked for an action per state; Level-0 answers each one; a
 valid action advances the state, an invalid one is a no-op that is recorded with its
-reason (and counts against Step-Valid). The episode ends at ``stop`` or after
+reason (and counts against Step-Valid). A decision without an action (an output that did
+not parse, ``Decision(None, {"parse_error": ...})``) is an invalid step with reason
+``bad_token``, recorded as ``null`` in ``actions``. The episode ends at ``stop`` or after
 ``max_steps`` proposed actions. The record is plain JSON (one line of the harness's
 ``episodes.jsonl``).
 """
@@ -23,6 +25,7 @@ from fold_env.envs.origami.reward import goal_distance
 from fold_env.envs.origami.types import EnvTask
 from fold_env.sim.actions import FoldAction, Op
 from fold_env.sim.level0 import Level0Sim, StepResult
+from fold_env.sim.reasons import Attribution, Reason
 from fold_env.sim.state import FoldState
 
 from ..base import Agent, Decision
@@ -59,11 +62,12 @@ def expert_affected(task: EnvTask) -> np.ndarray:
 
 @dataclass
 class Rollout:
-    """What one episode did: the proposed actions with Level-0's verdicts, the agent's
-    traces, the states it went through (the start and one per valid step), and the union
-    of the affected masks."""
+    """What one episode did: the proposed actions with Level-0's verdicts (None where the
+    agent's output was not an action: reason ``bad_token``), the agent's traces, the
+    states it went through (the start and one per valid step), and the union of the
+    affected masks."""
 
-    actions: list[FoldAction]
+    actions: list[FoldAction | None]
     valid: list[bool]
     reasons: list[str]
     traces: list[dict[str, Any]]
@@ -93,13 +97,19 @@ def rollout(
     for k in range(max_steps):
         decision = agent.act(state)
         action = decision.action
-        result = sim.step(task.cp, state, action)
+        if action is None:  # the agent's output was not an action: bad_token, nothing runs
+            why = str(decision.trace.get("parse_error", "the agent returned no action"))
+            result = sim.reject(state, Reason.BAD_TOKEN, Attribution(message=why))
+        else:
+            result = sim.step(task.cp, state, action)
         out.actions.append(action)
         out.valid.append(bool(result.valid))
         out.reasons.append(result.reason.value)
         out.traces.append(decision.trace)
         if on_step is not None:
             on_step(k, decision, result)
+        if action is None:
+            continue
         if result.valid:
             out.affected |= np.asarray(result.mask, dtype=bool)
             if action.op is not Op.STOP:
@@ -139,10 +149,10 @@ def run_episode(
         "tier": task.tier,
         "run": run,
         "seed": seed,
-        "actions": [a.to_text() for a in ro.actions],
+        "actions": [None if a is None else a.to_text() for a in ro.actions],
         "valid": ro.valid,
         "reasons": ro.reasons,
-        "stopped": bool(ro.actions and ro.actions[-1].op is Op.STOP),
+        "stopped": bool(ro.actions and ro.actions[-1] is not None and ro.actions[-1].op is Op.STOP),
         "final_state_hash": state.evolve(t=0).key.hex()[:32],
         **m,
         "seconds": round(time.perf_counter() - t0, 4),

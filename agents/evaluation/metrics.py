@@ -62,15 +62,17 @@ def action_tokens(action: FoldAction) -> list[str]:
 
 
 def episode_metrics(
-    actions: Sequence[FoldAction],
+    actions: Sequence[FoldAction | None],
     valid: Sequence[bool],
     affected: np.ndarray,
     expert_actions: Sequence[FoldAction],
     expert_affected: np.ndarray,
     goal_distance: float,
 ) -> dict[str, Any]:
-    """One episode's counts (see the module docstring). ``affected`` / ``expert_affected``:
-    bool per CP edge, the union of the executed / expert steps' affected masks."""
+    """One episode's counts (see the module docstring). ``actions`` are the proposed ones
+    (None where the agent's output was no action; such a step is invalid); ``affected`` /
+    ``expert_affected``: bool per CP edge, the union of the executed / expert steps'
+    affected masks."""
     pred = [set(action_tokens(a)) for a, ok in zip(actions, valid, strict=True) if ok]
     ref = [set(action_tokens(a)) for a in expert_actions]
     pred = [t for t in pred if t]  # stop has no tokens and is no step of the sequence

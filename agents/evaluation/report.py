@@ -173,11 +173,15 @@ def _card_strips(episodes: Sequence[Mapping[str, Any]], out: Path, *, max_cards:
         state = task.start
         cards = [state_card(state, None, None, 320, 160, backend="mpl")]
         for text, ok in zip(e["actions"], e["valid"], strict=True):
-            action = FoldAction.from_text(text)
-            r = sim.step(task.cp, state, action)
-            if ok and r.valid:
-                state = r.next_state
-            cards.append(state_card(state, action, r.reason, 320, 160, backend="mpl"))
+            if text is None:  # the agent's output was not an action (bad_token)
+                card = state_card(state, "(no action)", "bad_token", 320, 160, backend="mpl")
+            else:
+                action = FoldAction.from_text(text)
+                r = sim.step(task.cp, state, action)
+                if ok and r.valid:
+                    state = r.next_state
+                card = state_card(state, action, r.reason, 320, 160, backend="mpl")
+            cards.append(card)
             if len(cards) >= max_cards:
                 break
         buf = io.BytesIO()

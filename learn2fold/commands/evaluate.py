@@ -6,6 +6,8 @@
   writes per-episode JSONL and a summary (JSON, CSV, Markdown, plots, state cards) to
   ``--out`` (default ``runs/eval/<method>-<split>``); rerunning with the same ``--out``
   continues a killed run. ``--json`` prints the summary as one object keyed by metric.
+  ``--llm-url URL --llm-model NAME`` configure the ``llm`` method (its API key comes from
+  the environment variable ``L2F_LLM_API_KEY``, never from the command line).
 * ``learn2fold eval --all [--methods a,b] [--runs 2] [--limit N] [--workers N]`` runs
   every method on test_iid and test_ood and regenerates the main and ablation tables of
   ``docs/results.md`` (a method that cannot run here is listed with the reason).
@@ -61,6 +63,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--list-methods", action="store_true", help="list the methods and exit")
+    p.add_argument("--llm-url", help="method llm: an OpenAI-compatible endpoint (…/v1)")
+    p.add_argument("--llm-model", help="method llm: the model name (API key: $L2F_LLM_API_KEY)")
     p.add_argument(
         "--all",
         action="store_true",
@@ -81,6 +85,11 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 def run_part(args: argparse.Namespace) -> int:
     return int(import_module(EVALUATORS[args.eval_part][0]).eval_main(args))
+
+
+def _method_options(args: argparse.Namespace) -> dict[str, str]:
+    """The flags that configure a method (``EvalConfig.options``; only those given)."""
+    return {k: v for k, v in (("llm_url", args.llm_url), ("llm_model", args.llm_model)) if v}
 
 
 def run_harness(args: argparse.Namespace) -> int:
@@ -113,6 +122,7 @@ def run_harness(args: argparse.Namespace) -> int:
         limit=args.limit,
         workers=args.workers,
         backend=args.backend,
+        options=_method_options(args),
     )
     out = args.out or f"runs/eval/{args.method}-{args.split}"
     progress = None
@@ -149,7 +159,13 @@ def _run_all(args: argparse.Namespace) -> int:
         methods = [m.strip() for m in args.methods.split(",") if m.strip()]
     else:
         methods = [m.name for m in list_methods() if m.name != "expert"]
-    results = run_all(methods, runs=args.runs, limit=args.limit, workers=args.workers)
+    results = run_all(
+        methods,
+        runs=args.runs,
+        limit=args.limit,
+        workers=args.workers,
+        options=_method_options(args),
+    )
     command = (
         f"learn2fold eval --all --runs {args.runs} --workers {args.workers}"
         + (f" --limit {args.limit}" if args.limit else "")
