@@ -25,7 +25,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import re
 import subprocess
 import sys
 import tempfile
@@ -38,7 +37,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import numpy as np
 
 from benchmarks.report import write_section
-from fold_env.cp.io.atomic import atomic_write_text
+from fold_env.cp.io.atomic import replace_marked_section
 from fold_env.dataengine.engine import DataConfig, generate
 from fold_env.tasks import all_categories, list_instances
 from fold_env.tasks.release import load_prompts, load_release
@@ -54,13 +53,8 @@ figure is computed from a fresh build, none is typed in.
 
 
 def _dataset_section(name: str, body: str) -> None:
-    text = DATASET_DOC.read_text() if DATASET_DOC.exists() else DATASET_HEADER
     section = f"<!-- begin {name} -->\n## {name}\n\n{body.strip()}\n<!-- end {name} -->\n"
-    pat = re.compile(rf"<!-- begin {re.escape(name)} -->.*?<!-- end {re.escape(name)} -->\n", re.S)
-    text = (
-        pat.sub(lambda _: section, text) if pat.search(text) else text.rstrip() + "\n\n" + section
-    )
-    atomic_write_text(DATASET_DOC, text)
+    replace_marked_section(DATASET_DOC, name, section, header=DATASET_HEADER)
 
 
 def _commit() -> str:

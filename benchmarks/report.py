@@ -4,11 +4,10 @@ from __future__ import annotations
 
 import os
 import platform
-import re
 import time
 from pathlib import Path
 
-from fold_env.cp.io.atomic import atomic_write_text
+from fold_env.cp.io.atomic import replace_marked_section
 
 DOC = Path(__file__).resolve().parents[1] / "docs" / "benchmarks.md"
 HEADER = """# Benchmarks
@@ -20,7 +19,6 @@ Targets come from the issues and are quoted next to the figures, met or not.
 
 
 def write_section(name: str, body: str, *, command: str, notes: str = "") -> None:
-    text = DOC.read_text() if DOC.exists() else HEADER
     machine = f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
     section = (
         f"<!-- begin {name} -->\n## {name}\n\n"
@@ -29,12 +27,4 @@ def write_section(name: str, body: str, *, command: str, notes: str = "") -> Non
         + body.strip()
         + f"\n<!-- end {name} -->\n"
     )
-    pattern = re.compile(
-        rf"<!-- begin {re.escape(name)} -->.*?<!-- end {re.escape(name)} -->\n", re.S
-    )
-    text = (
-        pattern.sub(lambda _: section, text)
-        if pattern.search(text)
-        else text.rstrip() + "\n\n" + section
-    )
-    atomic_write_text(DOC, text)
+    replace_marked_section(DOC, name, section, header=HEADER)

@@ -12,12 +12,11 @@ section between markers, so the page's other sections are left alone.
 
 from __future__ import annotations
 
-import re
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from fold_env.cp.io.atomic import atomic_write_text
+from fold_env.cp.io.atomic import replace_marked_section
 
 from .report import format_metric
 
@@ -134,13 +133,7 @@ def results_sections(results: Mapping[tuple[str, str], dict[str, Any] | str]) ->
 
 
 def write_marked_section(path: str | Path, name: str, body: str, *, header: str) -> None:
-    """Put ``body`` between ``<!-- begin name -->`` / ``<!-- end name -->`` in the file at
-    ``path`` (created with ``header``), replacing an earlier version; atomic."""
-    path = Path(path)
-    text = path.read_text() if path.exists() else header
+    """Put ``body`` as the section ``name`` of the page at ``path`` (created with
+    ``header``), replacing an earlier version; atomic."""
     section = f"<!-- begin {name} -->\n## {name}\n\n{body.strip()}\n<!-- end {name} -->\n"
-    pat = re.compile(rf"<!-- begin {re.escape(name)} -->.*?<!-- end {re.escape(name)} -->\n", re.S)
-    text = (
-        pat.sub(lambda _: section, text) if pat.search(text) else text.rstrip() + "\n\n" + section
-    )
-    atomic_write_text(path, text)
+    replace_marked_section(path, name, section, header=header)
