@@ -25,7 +25,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import subprocess
 import sys
 import tempfile
 import time
@@ -42,6 +41,7 @@ from fold_env.dataengine.engine import DataConfig, generate
 from fold_env.tasks import all_categories, list_instances
 from fold_env.tasks.release import load_prompts, load_release
 from fold_env.tasks.verify import InstanceReport, verify_suite
+from learn2fold.provenance import checkout_revision
 
 DATASET_DOC = Path(__file__).resolve().parents[1] / "docs" / "dataset.md"
 DATASET_HEADER = """# OrigamiCode dataset statistics
@@ -55,24 +55,6 @@ figure is computed from a fresh build, none is typed in.
 def _dataset_section(name: str, body: str) -> None:
     section = f"<!-- begin {name} -->\n## {name}\n\n{body.strip()}\n<!-- end {name} -->\n"
     replace_marked_section(DATASET_DOC, name, section, header=DATASET_HEADER)
-
-
-def _commit() -> str:
-    """The checked-out commit (with ``+dirty`` when the tree has changes), for the log."""
-    root = Path(__file__).resolve().parents[1]
-    try:
-        head = subprocess.run(
-            ["git", "rev-parse", "--short", "HEAD"], cwd=root, capture_output=True, text=True
-        ).stdout.strip()
-        dirty = subprocess.run(
-            ["git", "status", "--porcelain", "--untracked-files=no"],
-            cwd=root,
-            capture_output=True,
-            text=True,
-        ).stdout.strip()
-    except OSError:
-        return "unknown"
-    return (head or "unknown") + ("+dirty" if dirty else "")
 
 
 def _read_log(path: str) -> dict[str, tuple[str, InstanceReport]]:
@@ -95,7 +77,7 @@ def run_verify(args: argparse.Namespace) -> int:
         import random
 
         ids = sorted(random.Random(args.seed).sample(ids, args.sample), key=ids.index)
-    commit = _commit()
+    commit = checkout_revision()
     done = _read_log(args.log) if args.log and (args.resume or args.from_log) else {}
     todo = [i for i in ids if i not in done]
     missing = 0
@@ -402,7 +384,7 @@ def run_audit(args: argparse.Namespace) -> int:
         "| check | count |\n|---|---|\n"
         + "\n".join(f"| {k} | {v} |" for k, v in counts.items())
         + f"\n\ntest_ood token-program novelty: {share:.1%} (target ≥ 95%). Rebuilt in "
-        f"{wall:.0f} s with {args.workers} workers at `{_commit()}`, release "
+        f"{wall:.0f} s with {args.workers} workers at `{checkout_revision()}`, release "
         f"v{release['version']}."
     )
     print(body)

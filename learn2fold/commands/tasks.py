@@ -3,7 +3,7 @@
 * ``tasks list [--json]``: every category with its tier, number of settings and
   instances (per split), steps and ops of its reference setting, and the suite's counts
   (instances, test and validation prompts).
-* ``tasks verify [--category C] [--tier T] [--sample N] [--workers W] [--json]``: build
+* ``tasks verify [--category C] [--tier T] [--sample N] [--workers W] [--log L] [--json]``: build
   every selected instance (line-mode replay + grounding), replay its token program with
   ``Level0Sim.step``, check every state from scratch and the target; reports duplicates
   (same canonical CP and token program) and compares each instance's CP and program
@@ -32,6 +32,8 @@ from fold_env.tasks.build import TaskBuildError
 from fold_env.tasks.prompts import N_TEST_PROMPTS, N_VAL_PROMPTS
 from fold_env.tasks.symmetry import SYMMETRY_NAMES
 
+from ..provenance import checkout_revision
+
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
@@ -56,6 +58,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     vf.add_argument("--workers", type=int, default=1, help="processes (default 1)")
     vf.add_argument("--json", action="store_true", help="print a JSON report")
     vf.add_argument("--progress", action="store_true", help="show a progress bar on stderr")
+    vf.add_argument(
+        "--log",
+        metavar="L.jsonl",
+        help="append one JSON line per instance (benchmarks/origamicode.py verify --from-log "
+        "tabulates it)",
+    )
     vf.set_defaults(run=run_verify)
 
     sh = tsub.add_parser("show", help="one instance: program, tokens, state cards")
@@ -164,7 +172,18 @@ def run_verify(args: argparse.Namespace) -> int:
         from tqdm import tqdm
 
         reports = tqdm(reports, total=len(ids), unit="inst", file=sys.stderr)
-    reps = list(reports)
+    reps = []
+    log = open(args.log, "a") if args.log else None
+    try:
+        commit = checkout_revision() if log else ""
+        for r in reports:
+            reps.append(r)
+            if log is not None:
+                log.write(json.dumps({"commit": commit, **r.to_dict()}) + "\n")
+                log.flush()
+    finally:
+        if log is not None:
+            log.close()
     wall = time.perf_counter() - t0
     from fold_env.tasks.release import RELEASE, hash_problems, release_membership
 
