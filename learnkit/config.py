@@ -102,4 +102,6 @@ def load_config(
 
 def config_dict(config: Any) -> dict[str, Any]:
     """A config dataclass as plain JSON-ready values (tuples as lists)."""
-    return {k: (list(v) if isinstance(v, tuple) else v) for k, v in dataclasses.asdict(config).items()}
+    return {
+        k: (list(v) if isinstance(v, tuple) else v) for k, v in dataclasses.asdict(config).items()
+    }
