@@ -3,6 +3,7 @@
 #   bash scripts/setup.sh [EXTRAS]     e.g. EXTRAS=dev or dev,render
 # The CPU build of torch is installed first and pinned, so that resolving the project's
 # `torch>=2.2` never pulls a multi-GB CUDA build. Set L2F_VENV to use another folder.
+# Ends by compiling the simulator's kernels (python -m fold_env.sim.warmup).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 VENV="${L2F_VENV:-.venv}"
@@ -25,4 +26,12 @@ if [ -n "$EXTRAS" ]; then
   "${PIP[@]}" -e ".[$EXTRAS]"
 else
   "${PIP[@]}" -e .
+fi
+# Compile the simulator's kernels now (numba's cache, and the check's ahead-of-time
+# module), so that no later command waits on a compiler: about two minutes once (87 s
+# of CPU on a 2-core VM), then a no-op until the code changes
+# (docs/design/setup-warmup.md). L2F_SKIP_WARMUP=1 skips it.
+if [ "${L2F_SKIP_WARMUP:-0}" = "0" ]; then
+  "$PY" -m fold_env.sim.warmup \
+    || echo "setup: warning: the kernel warm-up failed; kernels will compile on first use" >&2
 fi

@@ -117,3 +117,107 @@ def test_console_entry_point_runs_as_a_module() -> None:
     )
     assert proc.returncode == 0, proc.stderr
     assert json.loads(proc.stdout)["faces"] == 2
+
+
+# ----------------------------------------------------------------------------- check
+FF = FIXTURES / "flat-folder"
+
+
+def test_check_takes_several_files_one_json_line_each(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    files = [FF / "002_traditional_Kabuto.fold", FF / "001_ku_Bad_Twist.fold"]
+    assert main(["check", *map(str, files), "--json", "--count-layer-orders"]) == 1
+    lines = capsys.readouterr().out.strip().splitlines()
+    reports = [json.loads(line) for line in lines]
+    assert [r["file"] for r in reports] == [str(f) for f in files]
+    assert [r["reason"] for r in reports] == ["ok", "no_layer_order"]
+    assert reports[0]["layer_orders"] == 9
+    # a bad file among good ones: its own line (stdout and stderr), exit 2 overall
+    missing = tmp_path / "missing.fold"
+    assert main(["check", str(files[0]), str(missing), "--json"]) == 2
+    out, err = capsys.readouterr()
+    rows = [json.loads(line) for line in out.strip().splitlines()]
+    assert rows[0]["flat_foldable"] is True and "error" in rows[1]
+    assert len(err.strip().splitlines()) == 1 and str(missing) in err
+
+
+def test_check_text_reports_tolerated_kawasaki_errors(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["check", str(FF / "025_lang_Golden_Weave.fold"), "--count-layer-orders"]) == 0
+    out = capsys.readouterr().out
+    assert "flat-foldable" in out and "warning: Kawasaki error up to 0.00313" in out
+    assert "valid layer orders: 4194304" in out and "precision: eps" in out
+    # one exact tolerance for every vertex: the old verdict, exit 1
+    assert main(["check", str(FF / "025_lang_Golden_Weave.fold"), "--kawasaki-tol", "5.73e-4"]) == 1
+    assert "NOT flat-foldable (kawasaki)" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    ("argv", "flag"),
+    [
+        (["check", "--limit", "0"], "--limit"),
+        (["check", "--limit", "ten"], "--limit"),
+        (["check", "--kawasaki-tol", "-1"], "--kawasaki-tol"),
+        (["check", "--kawasaki-tol", "nan"], "--kawasaki-tol"),
+        (["check", "--frame", "-1"], "--frame"),
+        (["info", "--frame", "-2"], "--frame"),
+        (["info", "--kawasaki-tol", "0"], "--kawasaki-tol"),
+        (["convert", "--frame", "x", "out.fold"], "--frame"),
+        (["render-cp", "--frame", "-1", "out.png"], "--frame"),
+        (["fold", "--program", "p.json", "--out", "o.fold", "--frame-ms", "0"], "--frame-ms"),
+    ],
+)
+def test_every_numeric_flag_is_validated_on_one_line(
+    capsys: pytest.CaptureFixture[str], argv: list[str], flag: str
+) -> None:
+    cmd, *rest = argv
+    with pytest.raises(SystemExit) as exc:
+        main([cmd, str(FF / "002_traditional_Kabuto.fold"), *rest])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(f"learn2fold {cmd}: error: argument {flag}")
+
+
+def test_fold_square_without_line_mode_says_what_is_missing(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    program = Path(__file__).resolve().parents[1] / "examples" / "programs" / "dog.json"
+    argv = ["fold", "square", "--program", str(program), "--out", str(tmp_path / "o.fold")]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "add --line-mode" in err[0]
+    assert not (tmp_path / "o.fold").exists()
+
+
+def test_check_png_of_several_files_needs_a_folder(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    files = [str(FF / "002_traditional_Kabuto.fold"), str(FF / "052_traditionaloripa_House.fold")]
+    assert main(["check", *files, "--png", str(tmp_path / "one.png")]) == 2
+    assert "folder" in capsys.readouterr().err
+    assert main(["check", *files, "--png", str(tmp_path / "pics")]) == 0
+    assert sorted(p.name for p in (tmp_path / "pics").iterdir()) == [
+        "002_traditional_Kabuto.png",
+        "052_traditionaloripa_House.png",
+    ]
+
+
+def test_commands_are_imported_on_use() -> None:
+    from fold_env.sim import aot
+
+    # without the ahead-of-time kernels numba runs the check, and numba imports scipy
+    scipy = "'scipy.spatial', 'scipy.sparse', 'numba'" if aot.available() else ""
+    code = (
+        "import sys; from learn2fold.cli import main; "
+        f"code = main(['check', {str(FF / '052_traditionaloripa_House.fold')!r}]); "
+        "mods = [m for m in ('learn2fold.commands.data', 'learn2fold.commands.train', "
+        f"'fold_env.dataengine.engine', 'torch', 'gymnasium', {scipy}) if m in sys.modules]; "
+        "print(code, mods)"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert proc.stdout.strip().splitlines()[-1] == "0 []"
+    from learn2fold import cli
+
+    assert len(cli.COMMANDS) == 12 and cli.COMMANDS[2].__name__.endswith(".check")
+    help_text = cli.build_parser().format_help()
+    assert all(name in help_text for name in ("check", "render-cp", "eval", "tasks"))

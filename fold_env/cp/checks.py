@@ -7,8 +7,11 @@ consecutive ones. The checks:
 * **degree**: k must be even (an odd number of creases cannot fold flat);
 * **Kawasaki–Justin**: θ1 + θ3 + … = 180°. The error reported is
   ``|θ1 − θ2 + θ3 − … | / 2`` in degrees, i.e. the distance of the odd-sector sum from
-  180° (Flat-Folder flags 1e-5 rad). Real files carry float noise, so the verdict uses a
-  tolerance in degrees instead of exact equality;
+  180°. Real files carry float noise, so the test uses a tolerance in degrees (one for
+  every vertex, or one per vertex) instead of exact equality. The default, 1e-5 rad, is
+  this module's own choice for exact data; Flat-Folder uses the Kawasaki error only to
+  mark vertices, never for its verdict, and :func:`fold_env.sim.check.check` derives a
+  per-vertex tolerance from the file's precision ε;
 * **Maekawa–Justin**: |#M − #V| = 2, where every crease is assigned (a vertex with a U
   crease is not judged);
 * **big-little-big** (generalized): a maximal run of k equal sectors that is a strict
@@ -45,7 +48,7 @@ __all__ = [
     "single_vertex_flat_foldable",
 ]
 
-#: Kawasaki tolerance for verdicts, in degrees (1e-5 rad, as Flat-Folder).
+#: Kawasaki tolerance of exact data, in degrees (1e-5 rad): a vertex within it is exact.
 DEFAULT_KAWASAKI_TOL_DEG = float(np.degrees(1e-5))
 
 
@@ -54,14 +57,15 @@ class LocalCheckReport:
     """Per-vertex results; arrays are indexed by vertex.
 
     ``kawasaki_error_deg`` is NaN where it does not apply (boundary vertices, odd
-    degree); ``maekawa_ok`` is True where it does not apply.
+    degree); ``maekawa_ok`` is True where it does not apply. ``kawasaki_tol_deg`` is the
+    tolerance the report was made with: one float, or one per vertex.
     """
 
     interior: np.ndarray
     degree: np.ndarray
     kawasaki_error_deg: np.ndarray
     maekawa_ok: np.ndarray
-    kawasaki_tol_deg: float
+    kawasaki_tol_deg: float | np.ndarray
     #: generalized big-little-big rule holds (True where not judged)
     big_little_big_ok: np.ndarray | None = None
     #: exact single-vertex flat-foldability by crimps (True where not judged)
@@ -114,7 +118,9 @@ class LocalCheckReport:
             "ok": self.ok,
             "interior_vertices": int(self.interior.sum()),
             "kawasaki_max_error_deg": self.kawasaki_max_error_deg,
-            "kawasaki_tol_deg": self.kawasaki_tol_deg,
+            "kawasaki_tol_deg": self.kawasaki_tol_deg
+            if np.ndim(self.kawasaki_tol_deg) == 0
+            else np.asarray(self.kawasaki_tol_deg).tolist(),
             "kawasaki_failures": self.kawasaki_failures.tolist(),
             "maekawa_failures": self.maekawa_failures.tolist(),
             "odd_degree_vertices": self.odd_degree.tolist(),
@@ -127,9 +133,13 @@ def local_checks(
     cp: CreasePattern,
     *,
     assignment: np.ndarray | None = None,
-    kawasaki_tol_deg: float = DEFAULT_KAWASAKI_TOL_DEG,
+    kawasaki_tol_deg: float | np.ndarray = DEFAULT_KAWASAKI_TOL_DEG,
 ) -> LocalCheckReport:
-    """Run the local checks on ``cp`` (or on ``cp`` with another assignment)."""
+    """Run the local checks on ``cp`` (or on ``cp`` with another assignment).
+
+    ``kawasaki_tol_deg``: one tolerance (degrees) for every vertex, or an array with one
+    per vertex; the big-little-big and crimp tests at a vertex count sectors within its
+    tolerance (in radians) as equal."""
     assign = cp.edges_assignment if assignment is None else np.asarray(assignment)
     n_v = cp.n_vertices
     interior = np.ones(n_v, dtype=bool)
@@ -170,13 +180,21 @@ def local_checks(
     # Big-little-big and the exact crimp test at the fully assigned vertices.
     blb_ok = np.ones(n_v, dtype=bool)
     single_ok = np.ones(n_v, dtype=bool)
-    tol = np.radians(kawasaki_tol_deg)
+    per_vertex = np.ndim(kawasaki_tol_deg) > 0
+    if per_vertex:
+        tol_deg = np.asarray(kawasaki_tol_deg, dtype=np.float64)
+        if tol_deg.shape != (n_v,):
+            raise ValueError(f"kawasaki_tol_deg has {tol_deg.size} entries for {n_v} vertices")
+        tols = np.radians(tol_deg).tolist()
+    else:
+        tol = np.radians(kawasaki_tol_deg)
     sec_l, a_l = sector.tolist(), a.tolist()
     for v in np.flatnonzero(judged).tolist():
         lo, hi = int(start[v]), int(start[v + 1])
         sv, av = sec_l[lo:hi], a_l[lo:hi]
-        blb_ok[v] = big_little_big_ok(sv, av, tol=tol)
-        single_ok[v] = single_vertex_flat_foldable(sv, av, tol=tol)
+        tv = tols[v] if per_vertex else tol
+        blb_ok[v] = big_little_big_ok(sv, av, tol=tv)
+        single_ok[v] = single_vertex_flat_foldable(sv, av, tol=tv)
     # Odd degree, Kawasaki and Maekawa failures are single-vertex failures too.
     odd = interior & (degree % 2 == 1)
     kaw_bad = np.nan_to_num(kawasaki, nan=0.0) > kawasaki_tol_deg

@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .components import component_labels
 from .embedding import Rotation, polygon_area, rotation_system, trace_half_edge_cycles
 from .errors import (
     BoundaryError,
@@ -134,9 +135,9 @@ class CreasePattern:
             if reversed_:
                 prov["faces_reoriented"] = "all faces were clockwise; reversed to CCW"
             # Faces claim a planar embedding: crossing or touching edges contradict it.
-            _check_planar(coords, edges)
+            _check_planar(coords, edges, limits)
         else:
-            _check_planar(coords, edges)
+            _check_planar(coords, edges, limits)
             faces = _faces_from_embedding(coords, edges)
 
         if assignment is None:
@@ -370,17 +371,13 @@ class CreasePattern:
         sheets side by side are left to the outline checks."""
         if self.n_faces < 2:
             return
-        from scipy.sparse import coo_matrix
-        from scipy.sparse.csgraph import connected_components
-        from shapely.geometry import Polygon
-
         ev = self.edges_vertices
-        n_v = self.n_vertices
-        graph = coo_matrix((np.ones(len(ev)), (ev[:, 0], ev[:, 1])), shape=(n_v, n_v))
-        _, label = connected_components(graph, directed=False)
+        label = component_labels(self.n_vertices, ev[:, 0], ev[:, 1])
         piece = label[[f[0] for f in self.faces_vertices]]
         if (piece == piece[0]).all():
             return  # the common case: one piece
+        from shapely.geometry import Polygon
+
         polys = []
         for f in self.faces_vertices:
             poly = Polygon(self.vertices_coords[list(f)])
@@ -644,8 +641,8 @@ def _as_edges(data: Any, n_v: int, limits: Limits) -> np.ndarray:
     return edges
 
 
-def _check_planar(coords: np.ndarray, edges: np.ndarray) -> None:
-    defects = find_defects(coords, edges)
+def _check_planar(coords: np.ndarray, edges: np.ndarray, limits: Limits = DEFAULT_LIMITS) -> None:
+    defects = find_defects(coords, edges, max_pairs=limits.max_candidate_pairs)
     if defects:
         kind, i, j = defects[0]
         what = {

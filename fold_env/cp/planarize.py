@@ -25,9 +25,11 @@ from __future__ import annotations
 import itertools
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import Any
 
 import numpy as np
 
+from .components import component_labels, near_pairs
 from .errors import GeometryError, SizeLimitError
 from .limits import DEFAULT_LIMITS, Limits
 
@@ -58,8 +60,14 @@ def _triu_pairs(n: int) -> tuple[np.ndarray, np.ndarray]:
     return i, j
 
 
-def candidate_pairs(a: np.ndarray, b: np.ndarray, pad: float) -> tuple[np.ndarray, np.ndarray]:
-    """Index pairs ``i < j`` of segments whose bounding boxes (grown by pad) overlap."""
+def candidate_pairs(
+    a: np.ndarray, b: np.ndarray, pad: float, *, max_pairs: int | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Index pairs ``i < j`` of segments whose bounding boxes (grown by pad) overlap.
+
+    ``max_pairs``: refuse (:class:`SizeLimitError`) more pairs than this, before they
+    are all found: a seeded sample of the segments estimates the count first, then the
+    pairs are gathered in chunks (the same pairs in the same order as one query)."""
     n = len(a)
     if n < 2:
         return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
@@ -72,9 +80,12 @@ def candidate_pairs(a: np.ndarray, b: np.ndarray, pad: float) -> tuple[np.ndarra
 
         boxes = shapely.box(lo[:, 0], lo[:, 1], hi[:, 0], hi[:, 1])
         tree = shapely.STRtree(boxes)
-        i, j = tree.query(boxes, predicate="intersects")
-        keep = i < j
-        i, j = i[keep], j[keep]
+        if max_pairs is None:
+            i, j = tree.query(boxes, predicate="intersects")
+            keep = i < j
+            i, j = i[keep], j[keep]
+        else:
+            i, j = _bounded_query(tree, boxes, max_pairs)
     overlap = (
         (lo[i, 0] <= hi[j, 0])
         & (lo[j, 0] <= hi[i, 0])
@@ -82,6 +93,37 @@ def candidate_pairs(a: np.ndarray, b: np.ndarray, pad: float) -> tuple[np.ndarra
         & (lo[j, 1] <= hi[i, 1])
     )
     return i[overlap].astype(np.int64), j[overlap].astype(np.int64)
+
+
+def _too_many(count: float, max_pairs: int, how: str) -> SizeLimitError:
+    return SizeLimitError(
+        f"{how} {count:.3g} pairs of segments with overlapping bounding boxes exceed the "
+        f"limit of {max_pairs} (Limits.max_candidate_pairs): too many crossing lines"
+    )
+
+
+def _bounded_query(tree: Any, boxes: np.ndarray, max_pairs: int) -> tuple[np.ndarray, np.ndarray]:
+    # Without a predicate the tree answers by envelopes, which for boxes is the overlap
+    # test itself (touching included, as "intersects"), in the same order, and fast.
+    n = len(boxes)
+    sample = np.random.default_rng(0).choice(n, size=min(n, 256), replace=False)
+    hits = len(tree.query(boxes[sample])[0]) - len(sample)
+    estimate = hits / len(sample) * n / 2  # ordered pairs without the box itself, halved
+    if estimate > 4 * max_pairs:
+        raise _too_many(estimate, max_pairs, "about")
+    parts_i, parts_j, total = [], [], 0
+    step = 2048
+    for s in range(0, n, step):
+        qi, qj = tree.query(boxes[s : s + step])
+        qi = qi + s
+        keep = qi < qj
+        qi, qj = qi[keep], qj[keep]
+        total += len(qi)
+        if total > max_pairs:
+            raise _too_many(total, max_pairs, "more than")
+        parts_i.append(qi)
+        parts_j.append(qj)
+    return np.concatenate(parts_i), np.concatenate(parts_j)
 
 
 def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -99,12 +141,13 @@ def _point_segment(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> tuple[np.ndar
 
 
 def _split_params(
-    a: np.ndarray, b: np.ndarray, eps: float, max_intersections: int
+    a: np.ndarray, b: np.ndarray, eps: float, limits: Limits
 ) -> tuple[list[list[float]], int]:
     """Per segment, the parameters t in (0, 1) where it must be split."""
     n = len(a)
     params: list[list[float]] = [[] for _ in range(n)]
-    i, j = candidate_pairs(a, b, eps)
+    max_intersections = limits.max_intersections
+    i, j = candidate_pairs(a, b, eps, max_pairs=limits.max_candidate_pairs)
     n_int = 0
     if len(i) == 0:
         return params, 0
@@ -146,27 +189,21 @@ def _split_params(
 
 
 def _merge_points(
-    points: np.ndarray, eps: float, rank: np.ndarray
+    points: np.ndarray, eps: float, rank: np.ndarray, max_pairs: int | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
     """Single-linkage clusters of points closer than eps.
 
     Returns ``(labels, representatives)``; each cluster is represented by its member of
     smallest ``rank`` (so a point that lies on a segment wins over a loose endpoint).
     """
-    from scipy.cluster.hierarchy import DisjointSet
-    from scipy.spatial import cKDTree
-
     n = len(points)
-    pairs = cKDTree(points).query_pairs(eps, output_type="ndarray") if n else np.zeros((0, 2))
+    pairs = near_pairs(points, eps, max_pairs=max_pairs)
     if len(pairs) == 0:
         order = np.argsort(rank, kind="stable")
         labels = np.empty(n, dtype=np.int64)
         labels[order] = np.arange(n)
         return labels, points[order]
-    ds = DisjointSet(range(n))
-    for x, y in pairs.tolist():
-        ds.merge(x, y)
-    root = np.fromiter((ds[k] for k in range(n)), np.int64, n)
+    root = component_labels(n, pairs[:, 0], pairs[:, 1])
     best = np.full(n, np.iinfo(np.int64).max, dtype=np.int64)
     np.minimum.at(best, root, rank)
     # rank is a permutation, so the cluster's representative is the point of rank best[root].
@@ -225,7 +262,7 @@ def planarize(
     if eps is None:
         eps = float(lengths.min()) / 300.0
 
-    params, n_int = _split_params(a, b, eps, limits.max_intersections)
+    params, n_int = _split_params(a, b, eps, limits)
     # Points: all endpoints first (segment order), then split points.
     pts = [a, b]
     seg_pts: list[list[tuple[float, int]]] = []
@@ -246,7 +283,7 @@ def planarize(
     # before loose endpoints, so "snap onto a segment" moves the endpoint, not the line.
     n_extra = len(points) - base
     rank = np.concatenate([np.arange(base) + n_extra, np.arange(n_extra)])
-    labels, reps = _merge_points(points, eps, rank)
+    labels, reps = _merge_points(points, eps, rank, limits.max_candidate_pairs)
 
     best: dict[tuple[int, int], tuple[int, int]] = {}  # key -> (edge slot, segment)
     out_edges: list[tuple[int, int]] = []
@@ -295,7 +332,7 @@ def planarize(
         np.asarray(out_angle, dtype=np.float64),
         report,
     )
-    if _round < 4 and find_defects(result[0], result[1]):
+    if _round < 4 and find_defects(result[0], result[1], max_pairs=limits.max_candidate_pairs):
         again = planarize(
             result[0][result[1]], result[2], result[3], eps=eps, limits=limits, _round=_round + 1
         )
@@ -313,7 +350,7 @@ def planarize(
 
 
 def find_defects(
-    coords: np.ndarray, edges: np.ndarray, eps: float | None = None
+    coords: np.ndarray, edges: np.ndarray, eps: float | None = None, *, max_pairs: int | None = None
 ) -> list[tuple[str, int, int]]:
     """Why a graph is not a planar embedding: ``(kind, i, j)`` triples.
 
@@ -329,7 +366,7 @@ def find_defects(
     if eps is None:
         eps = 1e-9 * scale
     a, b = coords[edges[:, 0]], coords[edges[:, 1]]
-    i, j = candidate_pairs(a, b, eps)
+    i, j = candidate_pairs(a, b, eps, max_pairs=max_pairs)
     defects: list[tuple[str, int, int]] = []
     if len(i):
         shared = (
@@ -365,8 +402,6 @@ def find_defects(
             & ((1 - u) * lj > eps)
         )
         defects += [("cross", int(i[k]), int(j[k])) for k in np.flatnonzero(crossing)]
-    from scipy.spatial import cKDTree
-
-    for x, y in cKDTree(coords).query_pairs(eps, output_type="ndarray").tolist():
+    for x, y in near_pairs(coords, eps, max_pairs=max_pairs).tolist():
         defects.append(("near", int(x), int(y)))
     return defects

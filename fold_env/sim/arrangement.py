@@ -149,6 +149,43 @@ def build_arrangement(
     )
 
 
+def arrangement_size(
+    vertices: np.ndarray,
+    edges: np.ndarray,
+    edges_faces: np.ndarray,
+    faces_orientation: np.ndarray,
+    *,
+    eps: float,
+) -> tuple[int, int]:
+    """``(points, segments)`` of the arrangement of the segments ``vertices[edges]`` with
+    merge radius ``eps`` (steps 1 and 2 of :func:`build_arrangement`, without the cells):
+    the feature counts Flat-Folder watches while it shrinks its merge radius.
+
+    Raises ``ValueError`` when an edge collapses onto a single point."""
+    vertices = np.ascontiguousarray(vertices, dtype=np.float64)
+    edges = np.ascontiguousarray(edges, dtype=np.int64)
+    pts0, useg, edge_useg, a, b, length, bad = compiled(_merge_points)(vertices, edges, eps)
+    if bad:
+        raise ValueError("an edge collapses onto a single point")
+    ci, cj = candidate_pairs(a, b, eps)
+    pts, segments = compiled(_split_segments)(
+        pts0,
+        useg,
+        edge_useg,
+        a,
+        b,
+        length,
+        ci,
+        cj,
+        eps,
+        vertices,
+        edges,
+        np.ascontiguousarray(edges_faces, dtype=np.int64),
+        np.ascontiguousarray(faces_orientation, dtype=np.int64),
+    )[:2]
+    return len(pts), len(segments)
+
+
 def faces_containing(
     points: np.ndarray, vertices: np.ndarray, faces_vertices: tuple[tuple[int, ...], ...]
 ) -> tuple[np.ndarray, np.ndarray]:

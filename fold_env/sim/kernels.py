@@ -16,13 +16,16 @@ its reference (``tests/sim/test_kernels.py`` and ``tests/sim/reference_*.py``);
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
 import functools
 import types
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 
 import numpy as np
 
 __all__ = [
+    "ahead_of_time",
     "compiled",
     "components",
     "faces_in_the_way",
@@ -39,6 +42,34 @@ __all__ = [
 
 _COMPILED: dict[Callable, Callable] = {}
 
+#: Set inside :func:`ahead_of_time`: kernels with an ahead-of-time compiled copy use it.
+_AHEAD_OF_TIME: contextvars.ContextVar[bool] = contextvars.ContextVar(
+    "fold_env_ahead_of_time", default=False
+)
+
+
+@contextlib.contextmanager
+def ahead_of_time() -> Iterator[None]:
+    """Within this block, a kernel that has an ahead-of-time compiled copy
+    (:mod:`fold_env.sim.aot`: the check path's kernels, built by ``scripts/setup.sh``)
+    runs that copy, which needs neither numba's import nor its compiler; kernels without
+    one, or called with argument types the copy was not built for, are compiled by numba
+    as usual. Outside the block nothing changes (the simulator's steps never use the
+    copies). ``fold_env.sim.check.check`` runs in such a block."""
+    token = _AHEAD_OF_TIME.set(True)
+    try:
+        yield
+    finally:
+        _AHEAD_OF_TIME.reset(token)
+
+
+def _aot_copy(fn: Callable) -> Callable | None:
+    if not _AHEAD_OF_TIME.get():
+        return None
+    from .aot import ahead_of_time_copy
+
+    return ahead_of_time_copy(fn)
+
 
 def kernel(fn: Callable) -> Callable:
     """``fn`` (plain arrays and numbers in, out) as a kernel: compiled by numba on its
@@ -49,6 +80,9 @@ def kernel(fn: Callable) -> Callable:
     def call(*args: object) -> object:
         nonlocal dispatcher  # held here: a hot kernel is called thousands of times a second
         if dispatcher is None:
+            aot = _aot_copy(fn)
+            if aot is not None:
+                return aot(*args)
             dispatcher = compiled(fn)
         return dispatcher(*args)
 
@@ -59,9 +93,19 @@ def compiled(fn: Callable) -> Callable:
     """``fn`` compiled by numba in nopython mode (cached on disk), built on first use.
 
     ``fn`` must be a module-level function on plain arrays and numbers (numba's cache
-    finds it by its module and name)."""
+    finds it by its module and name). Inside :func:`ahead_of_time`, its ahead-of-time
+    copy where there is one."""
     if not isinstance(fn, types.FunctionType):
         return fn  # a helper's module name already refers to its compiled version
+    if _AHEAD_OF_TIME.get():
+        aot = _aot_copy(fn)
+        if aot is not None:
+            return aot
+    return jit_compiled(fn)
+
+
+def jit_compiled(fn: Callable) -> Callable:
+    """``fn`` compiled by numba (never the ahead-of-time copy)."""
     got = _COMPILED.get(fn)
     if got is None:
         from numba import njit
@@ -71,7 +115,7 @@ def compiled(fn: Callable) -> Callable:
         for name in fn.__code__.co_names:
             dep = fn.__globals__.get(name)
             if isinstance(dep, types.FunctionType) and getattr(dep, "_kernel_helper", False):
-                fn.__globals__[name] = compiled(dep)
+                fn.__globals__[name] = jit_compiled(dep)
         got = _COMPILED[fn] = njit(cache=True, nogil=True)(fn)
     return got
 

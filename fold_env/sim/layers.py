@@ -36,9 +36,8 @@ from itertools import pairwise
 from typing import Any
 
 import numpy as np
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 
+from ..cp.components import component_labels
 from ..cp.pattern import CreasePattern
 from .constraints import (
     FOLDED,
@@ -287,9 +286,9 @@ class LayerSolver:
         head = lv[np.arange(len(cons)), firstcol]
         r, c = np.nonzero(unk)
         a, b = head[r], lv[r, c]
-        n = self.n_vars
-        g = coo_matrix((np.ones(len(a)), (a, b)), shape=(n, n))
-        _, lab = connected_components(g, directed=False)
+        # scipy's connected_components numbering (by lowest variable), without importing
+        # scipy.sparse (tests/cp/test_components.py compares the two)
+        lab = component_labels(self.n_vars, a, b)
         lab_u = lab[unknown]
         order = np.argsort(lab_u, kind="stable")
         groups = np.split(unknown[order], np.flatnonzero(np.diff(lab_u[order])) + 1)

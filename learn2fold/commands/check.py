@@ -1,40 +1,49 @@
-"""``learn2fold check FILE [--json] [--count-layer-orders] [--limit N] [--png OUT]``.
+"""``learn2fold check FILE... [--json] [--count-layer-orders] [--limit N] [--png OUT]``.
 
-Is the crease pattern flat-foldable with its M/V assignment (U creases are folded with
-their sense left to the layer solver; F creases stay flat)? The checks run in order and
-the first one that fails gives the verdict's ``reason``:
+Is each crease pattern flat-foldable with its M/V assignment (U creases are folded with
+their sense left to the layer solver; F creases stay flat)? A thin shell over
+``fold_env.check`` (:mod:`fold_env.sim.check`): the checks run in order and the first
+one that fails gives the verdict's ``reason``:
 
-* ``not_a_sheet``: the file is a graph without faces, not a sheet of paper (exit 2);
+* ``not_a_sheet``: the file is a graph without faces (or several separate sheets), not
+  a sheet of paper (exit 2);
 * ``odd_degree``, ``kawasaki``, ``maekawa``, ``big_little_big``: a vertex cannot fold
   flat on its own (``big_little_big`` covers the generalized rule and the exact crimp
   test);
-* ``closure``: folding every M/V/U crease from face 0 does not close up (the vertex
-  whose placements disagree most is reported);
+* ``closure``: folding every M/V/U crease from face 0 does not close up within the file's
+  precision (the vertex whose placements disagree most is reported);
 * ``no_layer_order``: no stacking of the overlapping faces avoids self-intersection
   (Flat-Folder's taco-taco / taco-tortilla / tortilla-tortilla / transitivity
   constraints); the faces and edges of the contradiction are reported.
 
+Precision: files drawn by hand are imprecise. The file's precision ε is Flat-Folder's
+merge distance (the shortest edge over 2^k, k where the pattern's feature counts
+settle). A vertex whose Kawasaki error is within what ε allows there (ε / (2 ℓ) radians,
+ℓ its longest crease) is reported as a warning and the fold decides; above it the
+verdict is ``kawasaki``. The fold must close within ε, and the layer orders are found
+with Flat-Folder's merge radius of the folded state. ``--kawasaki-tol DEG`` replaces
+the per-vertex tolerance with one value. Exact files pass the exact rules.
+
 ``--count-layer-orders`` counts the valid layer orders (each independent component up to
 ``--limit``; the total is their product, flagged ``layer_orders_limited`` when a
 component hit the limit). Face 0 is the root face; "above" is the side its front faces.
-Exit status: 0 flat-foldable, 1 not flat-foldable, 2 bad input.
+Several files are checked one after another; ``--json`` prints one JSON object per line
+(per file). Exit status: 0 every file flat-foldable, 1 some file is not, 2 bad input
+(the worst over the files).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import sys
 import time
 from pathlib import Path
 from typing import Any
 
-import numpy as np
+from ._args import non_negative_int, one_line_errors, positive_float, positive_int
 
-from fold_env.cp import CreasePattern, load, local_checks
-from fold_env.cp.checks import DEFAULT_KAWASAKI_TOL_DEG
-
-#: Largest closure error (relative to the sheet's size) accepted as a consistent fold.
-DEFAULT_CLOSURE_TOL = 1e-6
+EXIT_OK, EXIT_NEGATIVE, EXIT_BAD_INPUT = 0, 1, 2
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -44,8 +53,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("file", help="a .fold, .cp, .opx or .svg file")
-    p.add_argument("--json", action="store_true", help="print JSON instead of text")
+    one_line_errors(p)
+    p.add_argument("files", nargs="+", metavar="FILE", help="a .fold, .cp, .opx or .svg file")
+    p.add_argument("--json", action="store_true", help="print JSON (one object per file)")
     p.add_argument(
         "--count-layer-orders",
         action="store_true",
@@ -53,7 +63,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--limit",
-        type=int,
+        type=positive_int,
         default=10_000,
         help="stop counting a component at this many orders (default: %(default)s)",
     )
@@ -61,150 +71,29 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "--png",
         metavar="OUT",
         default=None,
-        help="draw the CP with the violating vertices and edges highlighted",
+        help="draw the CP with the violating vertices and edges highlighted (a folder "
+        "when checking several files: one FILE-stem.png each)",
     )
-    p.add_argument("--frame", type=int, default=None, help="FOLD frame to read (default: the CP)")
+    p.add_argument(
+        "--frame", type=non_negative_int, default=None, help="FOLD frame to read (default: the CP)"
+    )
     p.add_argument(
         "--kawasaki-tol",
-        type=float,
-        default=DEFAULT_KAWASAKI_TOL_DEG,
-        help="Kawasaki tolerance in degrees (default: %(default).2e)",
+        type=positive_float,
+        default=None,
+        metavar="DEG",
+        help="one Kawasaki tolerance in degrees for every vertex (default: the one the "
+        "file's precision allows at each vertex)",
     )
     p.set_defaults(run=run)
 
 
-def _creases_at(cp: CreasePattern, v: int) -> list[int]:
-    return [int(e) for e in cp.vertices_edges[v] if cp.edges_assignment[e] in ("M", "V", "U")]
+def check_pattern(cp: Any, **kwargs: Any) -> dict[str, Any]:
+    """The report of :func:`fold_env.sim.check.check` as a JSON-ready dict (kept for
+    callers of the command's former function)."""
+    from fold_env.sim.check import check
 
-
-def check_pattern(
-    cp: CreasePattern,
-    *,
-    count_layer_orders: bool = False,
-    limit: int = 10_000,
-    kawasaki_tol_deg: float = DEFAULT_KAWASAKI_TOL_DEG,
-    closure_tol: float = DEFAULT_CLOSURE_TOL,
-) -> dict[str, Any]:
-    """The ``check`` report of a crease pattern as a JSON-ready dict."""
-    from fold_env.sim.flat import flat_geometry
-    from fold_env.sim.layers import FOLDED, LayerSolver, build_layer_problem
-
-    timings: dict[str, float] = {}
-    report: dict[str, Any] = {
-        "flat_foldable": False,
-        "reason": "ok",
-        "violations": [],
-        "layer_orders": None,
-        "layer_orders_limited": False,
-        "components": None,
-        "layer_problem": None,
-        "timings_ms": timings,
-    }
-    violations: list[dict[str, Any]] = report["violations"]
-    if not cp.is_sheet:
-        report["reason"] = "not_a_sheet"
-        violations.append({"check": "not_a_sheet", "message": "the pattern has no faces"})
-        return report
-
-    # -- local checks
-    t = time.perf_counter()
-    lc = local_checks(cp, kawasaki_tol_deg=kawasaki_tol_deg)
-    timings["local_checks"] = 1e3 * (time.perf_counter() - t)
-    assign = cp.edges_assignment
-    for v in lc.odd_degree.tolist():
-        violations.append(
-            {
-                "check": "odd_degree",
-                "vertex": v,
-                "degree": int(lc.degree[v]),
-                "edges": _creases_at(cp, v),
-            }
-        )
-    for v in lc.kawasaki_failures.tolist():
-        violations.append(
-            {
-                "check": "kawasaki",
-                "vertex": v,
-                "error_deg": float(lc.kawasaki_error_deg[v]),
-                "edges": _creases_at(cp, v),
-            }
-        )
-    for v in lc.maekawa_failures.tolist():
-        es = _creases_at(cp, v)
-        violations.append(
-            {
-                "check": "maekawa",
-                "vertex": v,
-                "mountains": int(sum(assign[e] == "M" for e in es)),
-                "valleys": int(sum(assign[e] == "V" for e in es)),
-                "edges": es,
-            }
-        )
-    earlier = (
-        set(lc.odd_degree.tolist())
-        | set(lc.kawasaki_failures.tolist())
-        | set(lc.maekawa_failures.tolist())
-    )
-    blb = set(lc.big_little_big_failures.tolist())
-    for v in sorted(blb | (set(lc.single_vertex_failures.tolist()) - earlier)):
-        violations.append(
-            {
-                "check": "big_little_big",
-                "vertex": v,
-                "test": "generalized rule" if v in blb else "crimp reduction",
-                "edges": _creases_at(cp, v),
-            }
-        )
-    if violations:
-        report["reason"] = violations[0]["check"]
-        return report
-
-    # -- global: fold from face 0, then stack
-    t = time.perf_counter()
-    folded = np.isin(assign, FOLDED)
-    geometry = flat_geometry(cp, folded, root_face=0)
-    timings["fold"] = 1e3 * (time.perf_counter() - t)
-    if geometry.closure_error > closure_tol:
-        report["reason"] = "closure"
-        violations.append(
-            {
-                "check": "closure",
-                "vertex": int(geometry.worst_vertex),
-                "error": float(geometry.closure_error),
-            }
-        )
-        return report
-    t = time.perf_counter()
-    try:
-        problem = build_layer_problem(cp, geometry, assign)
-    except ValueError as exc:  # the fold closes within tolerance but is inconsistent
-        report["reason"] = "closure"
-        violations.append({"check": "closure", "message": str(exc)})
-        return report
-    timings["layer_setup"] = 1e3 * (time.perf_counter() - t)
-    report["layer_problem"] = problem.counts()
-    t = time.perf_counter()
-    result = LayerSolver(problem).solve(count_limit=limit if count_layer_orders else 1)
-    timings["layer_solve"] = 1e3 * (time.perf_counter() - t)
-    if not result.satisfiable:
-        report["reason"] = "no_layer_order"
-        report["layer_orders"] = 0
-        violations.append(
-            {
-                "check": "layer_order",
-                "detail": result.reason,
-                "faces": result.faces,
-                "edges": result.edges,
-                "constraint": None if result.conflict is None else result.conflict.__dict__,
-            }
-        )
-        return report
-    report["flat_foldable"] = True
-    if count_layer_orders:
-        report["layer_orders"] = int(result.count)
-        report["layer_orders_limited"] = bool(result.limited)
-        report["components"] = list(result.components)
-    return report
+    return check(cp, **kwargs).to_dict()
 
 
 def _highlights(report: dict[str, Any]) -> tuple[list[int], list[int]]:
@@ -216,33 +105,95 @@ def _highlights(report: dict[str, Any]) -> tuple[list[int], list[int]]:
     return sorted(vs), sorted(es)
 
 
+def _png_paths(args: argparse.Namespace) -> list[str | None] | None:
+    """Where each file's picture goes; None (after an error line) when --png cannot hold
+    them all."""
+    if args.png is None:
+        return [None] * len(args.files)
+    if len(args.files) == 1 and not Path(args.png).is_dir():
+        return [args.png]
+    out = Path(args.png)
+    if out.suffix.lower() == ".png" or (out.exists() and not out.is_dir()):
+        print(
+            f"learn2fold check: error: --png {args.png}: several files need a folder "
+            "(one FILE-stem.png each)",
+            file=sys.stderr,
+        )
+        return None
+    return [str(out / f"{Path(f).stem}.png") for f in args.files]
+
+
 def run(args: argparse.Namespace) -> int:
+    from fold_env.cp.errors import CreasePatternError
+
+    pngs = _png_paths(args)
+    if pngs is None:
+        return EXIT_BAD_INPUT
+    worst = EXIT_OK
+    for file, png in zip(args.files, pngs, strict=True):
+        try:
+            code = _check_file(args, file, png)
+        except CreasePatternError as exc:
+            code = _bad_input(args, file, str(exc))
+        except (FileNotFoundError, IsADirectoryError, PermissionError) as exc:
+            code = _bad_input(args, file, f"{exc.strerror}: {exc.filename}")
+        worst = max(worst, code)
+    return worst
+
+
+def _bad_input(args: argparse.Namespace, file: str, message: str) -> int:
+    print(f"learn2fold check: error: {message}", file=sys.stderr)
+    if args.json:
+        print(json.dumps({"file": file, "error": message}), flush=True)
+    return EXIT_BAD_INPUT
+
+
+def _check_file(args: argparse.Namespace, file: str, png: str | None) -> int:
+    from fold_env.cp import load
+    from fold_env.sim.check import check
+
     t = time.perf_counter()
-    cp = load(args.file, frame=args.frame)
+    cp = load(file, frame=args.frame)
     t_parse = 1e3 * (time.perf_counter() - t)
-    report = check_pattern(
+    result = check(
         cp,
         count_layer_orders=args.count_layer_orders,
         limit=args.limit,
         kawasaki_tol_deg=args.kawasaki_tol,
     )
+    report = {"file": str(Path(file)), **result.to_dict()}
     report["timings_ms"] = {"parse": t_parse, **report["timings_ms"]}
-    report = {"file": str(Path(args.file)), **report}
-    if args.png:
+    if png is not None:
         vs, es = _highlights(report)
-        title = f"{Path(args.file).name}: " + (
+        title = f"{Path(file).name}: " + (
             "flat-foldable" if report["flat_foldable"] else report["reason"]
         )
         from fold_env.render import save_cp_png
 
-        save_cp_png(cp, args.png, highlight_vertices=vs, highlight_edges=es, title=title)
+        if Path(png).parent != Path(""):
+            Path(png).parent.mkdir(parents=True, exist_ok=True)
+        save_cp_png(cp, png, highlight_vertices=vs, highlight_edges=es, title=title)
     if args.json:
-        print(json.dumps(report, indent=2))
+        print(json.dumps(report), flush=True)
     else:
-        print(_text(report))
+        print(_text(report), flush=True)
     if report["reason"] == "not_a_sheet":
-        return 2
-    return 0 if report["flat_foldable"] else 1
+        return EXIT_BAD_INPUT
+    return EXIT_OK if report["flat_foldable"] else EXIT_NEGATIVE
+
+
+_DETAIL_KEYS = (
+    "error_deg",
+    "tol_deg",
+    "mountains",
+    "valleys",
+    "degree",
+    "detail",
+    "test",
+    "error",
+    "eps",
+    "message",
+)
 
 
 def _text(r: dict[str, Any]) -> str:
@@ -254,23 +205,18 @@ def _text(r: dict[str, Any]) -> str:
         where = ", ".join(
             f"{k} {v[k]}" for k in ("vertex", "faces", "edges") if k in v and v[k] != []
         )
-        extra = {
-            k: v[k]
-            for k in (
-                "error_deg",
-                "mountains",
-                "valleys",
-                "degree",
-                "detail",
-                "test",
-                "error",
-                "message",
-            )
-            if k in v
-        }
+        extra = {k: v[k] for k in _DETAIL_KEYS if k in v}
         lines.append(f"  {v['check']}: {where}" + (f"  {extra}" if extra else ""))
     if len(r["violations"]) > 20:
         lines.append(f"  ... {len(r['violations']) - 20} more")
+    kw = [w for w in r["warnings"] if w["check"] == "kawasaki"]
+    if kw:
+        worst = max(kw, key=lambda w: w["error_deg"])
+        lines.append(
+            f"  warning: Kawasaki error up to {worst['error_deg']:.3g}° (vertex "
+            f"{worst['vertex']}) at {len(kw)} vertices, within what the file's precision "
+            f"allows there (vertex {worst['vertex']}: {worst['tol_deg']:.3g}°); the fold decides"
+        )
     if r["layer_orders"] is not None:
         lim = " (limited)" if r["layer_orders_limited"] else ""
         lines.append(
@@ -284,6 +230,22 @@ def _text(r: dict[str, Any]) -> str:
             f"{lp['taco_tortilla']} taco-tortilla, {lp['tortilla_tortilla']} tortilla-tortilla, "
             f"{lp['transitivity']} transitivity ({lp['transitivity_all']} before reduction)"
         )
+    p = r.get("precision")
+    if p:
+        text = (
+            f"  precision: eps {p['eps']:.3g} (shortest edge {p['shortest_edge']:.3g} / "
+            f"2^{p['eps_exponent']})"
+        )
+        if p["closure_error"] is not None:
+            text += f", closure error {p['closure_error']:.3g}"
+        if p["merge_eps"] is not None:
+            how = (
+                f"shortest folded edge / 2^{p['merge_exponent']}"
+                if p["merge_exponent"] is not None
+                else "exact default: the folded counts did not settle"
+            )
+            text += f", merge radius {p['merge_eps']:.3g} ({how})"
+        lines.append(text + (", exact" if p["exact"] else ""))
     tm = r["timings_ms"]
     lines.append("  time ms: " + ", ".join(f"{k} {v:.1f}" for k, v in tm.items()))
     return "\n".join(lines)

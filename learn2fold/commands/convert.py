@@ -11,6 +11,8 @@ import argparse
 
 from fold_env.cp import canonicalize, load, save
 
+from ._args import non_negative_int, one_line_errors
+
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
@@ -19,10 +21,11 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
+    one_line_errors(p)
     p.add_argument("input", help="a .fold, .cp, .opx or .svg file")
     p.add_argument("output", help="the .fold or .svg file to write")
     p.add_argument("--canonical", action="store_true", help="reindex in canonical order")
-    p.add_argument("--frame", type=int, default=None, help="FOLD frame to read")
+    p.add_argument("--frame", type=non_negative_int, default=None, help="FOLD frame to read")
     p.set_defaults(run=run)
 
 

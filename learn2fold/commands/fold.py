@@ -34,6 +34,7 @@ from pathlib import Path
 from typing import Any
 
 from fold_env.cp import canonicalize, load
+from fold_env.cp.errors import FormatError
 from fold_env.render.episode_gif import save_episode_gif
 from fold_env.sim.actions import FoldAction
 from fold_env.sim.episode import save_episode_fold
@@ -49,6 +50,8 @@ from fold_env.sim.program_io import (
 )
 from fold_env.sim.state import FoldState
 
+from ._args import non_negative_int, one_line_errors, positive_int
+
 #: Largest program file read (bytes).
 MAX_PROGRAM_BYTES = 16 * 1024 * 1024
 
@@ -60,6 +63,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
+    one_line_errors(p)
     p.add_argument("file", help="a .fold, .cp, .opx or .svg crease pattern ('square' in line mode)")
     p.add_argument("--program", required=True, metavar="P.json", help="the program (JSON list)")
     p.add_argument(
@@ -72,10 +76,15 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--canonical", action="store_true", help="canonicalize the input CP before running"
     )
-    p.add_argument("--frame", type=int, default=None, help="FOLD frame to read (default: the CP)")
+    p.add_argument(
+        "--frame", type=non_negative_int, default=None, help="FOLD frame to read (default: the CP)"
+    )
     p.add_argument("--title", default=None, help="file_title of the episode")
     p.add_argument(
-        "--frame-ms", type=int, default=800, help="GIF frame duration (default: %(default)s)"
+        "--frame-ms",
+        type=positive_int,
+        default=800,
+        help="GIF frame duration in ms (default: %(default)s)",
     )
     p.add_argument("--json", action="store_true", help="print a JSON report instead of text")
     p.set_defaults(run=run)
@@ -94,7 +103,13 @@ def _read_program(path: str) -> Any:
 
 
 def _start(args: argparse.Namespace) -> FoldState:
-    if args.line_mode and args.file == "square" and not Path(args.file).exists():
+    if args.file == "square" and not Path(args.file).exists():
+        if not args.line_mode:
+            raise FormatError(
+                "the blank square starts line-mode programs only: add --line-mode (a token "
+                "program needs a crease-pattern file)",
+                source=args.file,
+            )
         cp = unit_square()
     else:
         cp = load(args.file, frame=args.frame)

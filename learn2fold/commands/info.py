@@ -18,6 +18,8 @@ import numpy as np
 from fold_env.cp import BoundaryError, CreasePattern, load, local_checks
 from fold_env.cp.checks import DEFAULT_KAWASAKI_TOL_DEG
 
+from ._args import non_negative_int, one_line_errors, positive_float
+
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
@@ -26,14 +28,19 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
+    one_line_errors(p)
     p.add_argument("file", help="a .fold, .cp, .opx or .svg file")
     p.add_argument("--json", action="store_true", help="print JSON instead of text")
-    p.add_argument("--frame", type=int, default=None, help="FOLD frame to read (default: the CP)")
+    p.add_argument(
+        "--frame", type=non_negative_int, default=None, help="FOLD frame to read (default: the CP)"
+    )
     p.add_argument(
         "--kawasaki-tol",
-        type=float,
+        type=positive_float,
         default=DEFAULT_KAWASAKI_TOL_DEG,
-        help="Kawasaki tolerance in degrees for the failure list (default: %(default).2e)",
+        metavar="DEG",
+        help="Kawasaki tolerance in degrees for the failure list (default: %(default).2e, "
+        "1e-5 rad: exact data; learn2fold check judges imprecise files by their precision)",
     )
     p.set_defaults(run=run)
 

@@ -33,6 +33,7 @@ import numpy as np
 from fold_env.cp import load
 from fold_env.sim.state import FoldState
 
+from ._args import non_negative_int, one_line_errors, positive_float, positive_int
 from .fold import _read_program, _start
 
 OUTPUTS = (".png", ".gif", ".mp4", ".fold")
@@ -45,15 +46,21 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
+    one_line_errors(p)
     p.add_argument("file", help="a crease pattern, an episode .fold, or 'square' in line mode")
     p.add_argument("--program", default=None, metavar="P.json", help="a program to run first")
     p.add_argument("--line-mode", action="store_true", help="the program is line-mode steps")
     p.add_argument("--out", required=True, metavar="OUT", help="OUT.png, .gif, .mp4 or .fold")
     p.add_argument("--size", default="320x240", metavar="WxH", help="image size (%(default)s)")
     p.add_argument("--card", action="store_true", help="PNG: a state card instead of the view")
-    p.add_argument("--fps", type=float, default=12.0, help="animation frame rate (%(default)s)")
     p.add_argument(
-        "--frames-per-step", type=int, default=12, help="frames per animated step (%(default)s)"
+        "--fps", type=positive_float, default=12.0, help="animation frame rate (%(default)s)"
+    )
+    p.add_argument(
+        "--frames-per-step",
+        type=positive_int,
+        default=12,
+        help="frames per animated step (%(default)s)",
     )
     p.add_argument(
         "--backend",
@@ -61,7 +68,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         default=None,
         help="raster backend (default: $L2F_RENDER_BACKEND or auto)",
     )
-    p.add_argument("--frame", type=int, default=None, help="FOLD frame of the CP to read")
+    p.add_argument(
+        "--frame", type=non_negative_int, default=None, help="FOLD frame of the CP to read"
+    )
     p.add_argument("--canonical", action="store_true", help="canonicalize the CP first")
     p.set_defaults(run=run)
 
@@ -180,8 +189,8 @@ def run(args: argparse.Namespace) -> int:
 
         _, states, actions = load_episode_fold(args.file)
     else:
-        if args.line_mode and args.file == "square":
-            states, actions = [_start(args)], [None]
+        if args.file == "square" and not Path(args.file).exists():
+            states, actions = [_start(args)], [None]  # _start: needs --line-mode
         else:
             cp = load(args.file, frame=args.frame)
             if args.canonical:

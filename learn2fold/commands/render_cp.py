@@ -13,6 +13,8 @@ import numpy as np
 from fold_env.cp import load, local_checks
 from fold_env.render import save_cp_png
 
+from ._args import non_negative_int, one_line_errors
+
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
@@ -21,6 +23,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
+    one_line_errors(p)
     p.add_argument("file", help="a .fold, .cp, .opx or .svg file")
     p.add_argument("output", help="the .png file to write")
     p.add_argument(
@@ -28,7 +31,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         action="store_true",
         help="circle vertices that fail Kawasaki, Maekawa or the degree check",
     )
-    p.add_argument("--frame", type=int, default=None, help="FOLD frame to read")
+    p.add_argument("--frame", type=non_negative_int, default=None, help="FOLD frame to read")
     p.set_defaults(run=run)
 
 

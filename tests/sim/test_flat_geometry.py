@@ -20,9 +20,21 @@ from test_layers import small_foldings
 from fold_env.cp import CreasePattern, load
 from fold_env.sim.flat import flat_geometry
 
-FILES = sorted((FIXTURES / "flat-folder").glob("*.fold")) + sorted(
-    (FIXTURES / "fold").glob("*.fold")
+#: Files drawn with imprecise coordinates (generic floats, not the grid values of the others):
+#: on them the batched products and the walk's single 2x2 products differ in the last bit
+#: (numpy's matmul loops for a stack and for one matrix do not round alike; Golden Weave:
+#: 21 face matrices of 301 from root 0, by at most 1.1e-14). They are compared to 1e-12.
+IMPRECISE = (
+    "025_lang_Golden_Weave.fold",
+    "072_tanakaoripa_Infinity_2.fold",
+    "250_juan_Velociraptor.fold",
 )
+FILES = [
+    p
+    for p in sorted((FIXTURES / "flat-folder").glob("*.fold"))
+    + sorted((FIXTURES / "fold").glob("*.fold"))
+    if p.name not in IMPRECISE
+]
 
 
 def _same(cp: CreasePattern, folded: np.ndarray, root: int) -> None:
@@ -53,6 +65,20 @@ def test_fixtures_fold_alike(path) -> None:
     for _ in range(3):
         folded = cp.folded_edges & (rng.random(cp.n_edges) < 0.6)
         _same(cp, folded, 0)
+
+
+@pytest.mark.parametrize("name", IMPRECISE)
+def test_imprecise_fixtures_fold_alike_to_rounding(name: str) -> None:
+    cp = load(FIXTURES / "flat-folder" / name)
+    for root in (0, cp.n_faces // 2, cp.n_faces - 1):
+        got = flat_geometry(cp, cp.folded_edges, root_face=root)
+        ref = reference_flat_geometry(cp, cp.folded_edges, root_face=root)
+        np.testing.assert_allclose(got.faces_matrix, ref.faces_matrix, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(
+            got.faces_translation, ref.faces_translation, rtol=0, atol=1e-12 * cp.scale
+        )
+        np.testing.assert_array_equal(got.faces_orientation, ref.faces_orientation)
+        assert got.closure_error == pytest.approx(ref.closure_error, abs=1e-12)
 
 
 @settings(max_examples=60, deadline=None)

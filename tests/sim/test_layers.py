@@ -59,6 +59,10 @@ def published_states() -> list[tuple[str, int, list[int], bool]]:
 
 
 PUBLISHED = published_states()
+#: Rows whose files are drawn imprecisely: Flat-Folder's counts need its merge radius
+#: (``fold_env.check``; tests/sim/test_check.py), not the exact default used here.
+IMPRECISE = ("025_", "072_", "250_")
+EXACT_PUBLISHED = [r for r in PUBLISHED if not r[0].startswith(IMPRECISE)]
 
 #: Flat-Folder's variable and constraint counts (examples/instagram_data.csv and
 #: grids_data.csv): variables, taco-taco, taco-tortilla, tortilla-tortilla, transitivity,
@@ -85,12 +89,15 @@ FF_COUNTS = {
 
 # ----------------------------------------------------------------------------- published counts
 def test_index_table_is_parsed() -> None:
-    assert len(PUBLISHED) == 16
+    assert len(PUBLISHED) == 19 and len(EXACT_PUBLISHED) == 16
     assert ("002_traditional_Kabuto.fold", 9, [3, 3], False) in PUBLISHED
+    assert ("250_juan_Velociraptor.fold", 2916, [2, 2, 3, 3, 3, 3, 3, 3], False) in PUBLISHED
 
 
 @pytest.mark.parametrize(
-    ("name", "states", "components", "limited"), PUBLISHED, ids=[r[0] for r in PUBLISHED]
+    ("name", "states", "components", "limited"),
+    EXACT_PUBLISHED,
+    ids=[r[0] for r in EXACT_PUBLISHED],
 )
 def test_states_match_flat_folder(
     name: str, states: int, components: list[int], limited: bool
@@ -313,7 +320,7 @@ def test_cells_and_overlaps_agree_with_shapely_on_non_convex_faces() -> None:
     )
 
 
-ARRANGEMENT_CASES = [r[0] for r in PUBLISHED] + [
+ARRANGEMENT_CASES = [r[0] for r in EXACT_PUBLISHED] + [
     "001_ku_Bad_Twist.fold",
     "008_tachioripa_not_foldable.fold",
 ]
@@ -334,6 +341,27 @@ def test_arrangement_is_planar_and_tiles_the_folded_shape(name: str) -> None:
     union = shapely.union_all([Polygon(geom.vertices_coords[list(f)]) for f in cp.faces_vertices])
     assert np.isclose(arr.cells_area.sum(), union.area, rtol=1e-9)
     # every CP edge lies on at least one segment
+    assert set(arr.inc_edge.tolist()) == set(range(cp.n_edges))
+
+
+@pytest.mark.parametrize("name", [r[0] for r in PUBLISHED if r[0].startswith(IMPRECISE)])
+def test_imprecise_arrangements_are_planar_at_their_merge_radius(name: str) -> None:
+    import shapely
+    from shapely.geometry import Polygon
+
+    from fold_env.cp.planarize import find_defects
+    from fold_env.sim.check import check
+
+    cp = load(FF / name)
+    geom = flat_geometry(cp, cp.folded_edges)
+    eps = check(cp).precision.merge_eps
+    arr = build_layer_problem(cp, geom, eps=eps).arrangement
+    assert find_defects(arr.points, arr.segments, eps=eps) == []
+    union = shapely.union_all([Polygon(geom.vertices_coords[list(f)]) for f in cp.faces_vertices])
+    assert np.isclose(arr.cells_area.sum(), union.area, rtol=1e-7)
+    # gaps between the imprecise faces (cells no face covers) are slivers
+    empty = np.diff(arr.cells_offsets) == 0
+    assert arr.cells_area[empty].sum() < 1e-8 * union.area
     assert set(arr.inc_edge.tolist()) == set(range(cp.n_edges))
 
 

@@ -19,13 +19,15 @@ from .generator import TaskGenerator
 from .masks import CandidateMasker, MaskComputer, action_table, factorize
 from .observation import ObservationBuilder
 from .reward import RewardConfig, goal_distance, step_reward
-from .specs import DEFAULT_E_MAX, DEFAULT_N_MAX, SpaceSpec
+from .specs import SpaceSpec, caps_for
 from .types import EnvTask
 
 __all__ = ["DEFAULT_HORIZON", "EnvSnapshot", "OrigamiEnv"]
 
 #: The step limit the registered ids use (TimeLimit), and the default t/T normalizer.
 DEFAULT_HORIZON = 32
+#: Caps of the provisional spec the task selection is resolved with.
+_UNCAPPED = 1 << 30
 
 
 @dataclass(frozen=True)
@@ -113,7 +115,10 @@ class OrigamiEnv(gym.Env):
     (train/val/test_iid/test_ood; default train), ``instance``; or ``cp`` (a CP file or
     ``CreasePattern``) with ``target`` (FOLD file, ``FoldState``, assignments, angles, or
     None: the CP's own labels); ``obs_mode`` ("dict"/"graph"); ``goal_conditioned``;
-    ``n_max``/``e_max`` caps (``CapExceededError`` when a CP exceeds them); ``ops`` (the op
+    ``n_max``/``e_max`` caps (left out: sized from the tasks the env can draw, at least
+    128/256, so every benchmark task fits; ``CapExceededError`` naming the smallest value
+    that fits when a CP exceeds caps given by hand; pass them to give several envs one
+    observation space); ``ops`` (the op
     vocabulary, must include stop); ``horizon`` (the t/T normalizer; default 32, the
     registered step limit: pass it too when you change ``max_episode_steps``); ``reward``; ``mask_in_obs``;
     ``mask_mode`` ("cheap", default: the factorized mask from exact necessary conditions, a
@@ -144,8 +149,8 @@ class OrigamiEnv(gym.Env):
         target: Any = None,
         obs_mode: str = "dict",
         goal_conditioned: bool = False,
-        n_max: int = DEFAULT_N_MAX,
-        e_max: int = DEFAULT_E_MAX,
+        n_max: int | None = None,
+        e_max: int | None = None,
         ops: tuple[str | Op, ...] | None = None,
         horizon: int | None = None,
         reward: RewardConfig | dict[str, float] | None = None,
@@ -161,9 +166,30 @@ class OrigamiEnv(gym.Env):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']}")
         op_tuple = OPS if ops is None else tuple(Op(o) for o in ops)
-        self.space_spec = SpaceSpec(
-            n_max=n_max, e_max=e_max, ops=op_tuple, goal_conditioned=goal_conditioned
+        # The tasks first (without caps), then caps that fit them unless given.
+        generator = TaskGenerator(
+            SpaceSpec(n_max=_UNCAPPED, e_max=_UNCAPPED, ops=op_tuple),
+            task=task,
+            category=category,
+            tier=tier,
+            split=split,
+            instance=instance,
+            cp=cp,
+            target=target,
         )
+        auto_n, auto_e = caps_for(generator.size_needed())
+        self.space_spec = SpaceSpec(
+            n_max=auto_n if n_max is None else n_max,
+            e_max=auto_e if e_max is None else e_max,
+            ops=op_tuple,
+            goal_conditioned=goal_conditioned,
+        )
+        generator.spec = self.space_spec
+        if generator.user_task is not None:
+            c = generator.user_task.cp
+            self.space_spec.check_fits(
+                c.n_vertices, c.n_edges, generator.user_task.id, fits=(c.n_vertices, c.n_edges)
+            )
         self.obs_mode = obs_mode
         self.render_mode = render_mode
         self.mask_in_obs = mask_in_obs
@@ -173,16 +199,7 @@ class OrigamiEnv(gym.Env):
             reward = RewardConfig(**reward)
         self.reward_config = reward or RewardConfig()
         self._sim = Level0Sim(verify=verify)
-        self.generator = TaskGenerator(
-            self.space_spec,
-            task=task,
-            category=category,
-            tier=tier,
-            split=split,
-            instance=instance,
-            cp=cp,
-            target=target,
-        )
+        self.generator = generator
         self.masker = MaskComputer(self.space_spec, self._sim)
         self.candidates = CandidateMasker(self.space_spec, self._sim)
         self._build_obs = ObservationBuilder(self.space_spec, obs_mode)
