@@ -23,7 +23,11 @@ __all__ = [
     "WorldModel",
     "load_default",
     "load_model",
+    "save_model",
 ]
+
+#: The ``kind`` every world-model checkpoint's sidecar carries.
+CHECKPOINT_KIND = "learn2fold.world_model"
 
 #: The shipped checkpoint (its JSON sidecar beside it).
 DEFAULT_CHECKPOINT = Path(__file__).parent / "checkpoints" / "wm_default.safetensors"
@@ -36,7 +40,7 @@ def load_model(path: str | Path, *, device: str = "cpu") -> WorldModel:
     from learnkit.checkpoint import CheckpointError, load_checkpoint
 
     tensors, meta = load_checkpoint(path)
-    if meta.get("kind") != "learn2fold.world_model" or "model" not in meta:
+    if meta.get("kind") != CHECKPOINT_KIND or "model" not in meta:
         raise CheckpointError(f"{path}: not a world-model checkpoint (its sidecar says otherwise)")
     model = WorldModel(WMConfig.from_dict(meta["model"]))
     try:
@@ -45,6 +49,16 @@ def load_model(path: str | Path, *, device: str = "cpu") -> WorldModel:
         raise CheckpointError(f"{path}: weights do not fit the sidecar's config ({exc})") from None
     model.meta = meta  # type: ignore[attr-defined]
     return model.to(device).eval()
+
+
+def save_model(path: str | Path, model: WorldModel, extra: dict | None = None) -> Path:
+    """Write ``model`` as a checkpoint: safetensors weights and a JSON sidecar with its
+    :class:`WMConfig` (``model``), the ``kind``, and ``extra`` (the training config,
+    validation metrics, ...)."""
+    from learnkit.checkpoint import save_checkpoint
+
+    meta = {**(extra or {}), "kind": CHECKPOINT_KIND, "model": model.config.to_dict()}
+    return save_checkpoint(path, model.state_dict(), meta)
 
 
 def load_default(*, device: str = "cpu") -> WorldModel:
