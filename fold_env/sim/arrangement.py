@@ -108,26 +108,13 @@ def build_arrangement(
     Raises ``ValueError`` when an edge folds onto a single point."""
     vertices = np.ascontiguousarray(vertices, dtype=np.float64)
     edges = np.ascontiguousarray(edges, dtype=np.int64)
-    pts0, useg, edge_useg, a, b, length, bad = compiled(_merge_points)(vertices, edges, eps)
-    if bad:
-        raise ValueError("an edge folds onto a single point (eps too large?)")
-    # the candidate pairs (bounding boxes within eps) in numpy's order: the crossing points
-    # that merge keep the coordinates of the first one found
-    ci, cj = candidate_pairs(a, b, eps)
-    pts, segments, inc_segment, inc_edge, inc_side, hdx, hdy = compiled(_split_segments)(
-        pts0,
-        useg,
-        edge_useg,
-        a,
-        b,
-        length,
-        ci,
-        cj,
-        eps,
+    pts, segments, inc_segment, inc_edge, inc_side, hdx, hdy = _split(
         vertices,
         edges,
-        np.ascontiguousarray(edges_faces, dtype=np.int64),
-        np.ascontiguousarray(faces_orientation, dtype=np.int64),
+        edges_faces,
+        faces_orientation,
+        eps,
+        "an edge folds onto a single point (eps too large?)",
     )
     angle = np.arctan2(hdy, hdx)  # numpy's, as the rotation system always used
     fv, fv_next = padded_faces(faces_vertices)
@@ -164,11 +151,34 @@ def arrangement_size(
     Raises ``ValueError`` when an edge collapses onto a single point."""
     vertices = np.ascontiguousarray(vertices, dtype=np.float64)
     edges = np.ascontiguousarray(edges, dtype=np.int64)
+    pts, segments = _split(
+        vertices,
+        edges,
+        edges_faces,
+        faces_orientation,
+        eps,
+        "an edge collapses onto a single point",
+    )[:2]
+    return len(pts), len(segments)
+
+
+def _split(
+    vertices: np.ndarray,
+    edges: np.ndarray,
+    edges_faces: np.ndarray,
+    faces_orientation: np.ndarray,
+    eps: float,
+    collapse_message: str,
+) -> tuple:
+    """Steps 1 and 2 of :func:`build_arrangement`: merge points within ``eps``, split the
+    segments at their crossings (``ValueError(collapse_message)`` if an edge collapses)."""
     pts0, useg, edge_useg, a, b, length, bad = compiled(_merge_points)(vertices, edges, eps)
     if bad:
-        raise ValueError("an edge collapses onto a single point")
+        raise ValueError(collapse_message)
+    # the candidate pairs (bounding boxes within eps) in numpy's order: the crossing points
+    # that merge keep the coordinates of the first one found
     ci, cj = candidate_pairs(a, b, eps)
-    pts, segments = compiled(_split_segments)(
+    return compiled(_split_segments)(
         pts0,
         useg,
         edge_useg,
@@ -182,8 +192,7 @@ def arrangement_size(
         edges,
         np.ascontiguousarray(edges_faces, dtype=np.int64),
         np.ascontiguousarray(faces_orientation, dtype=np.int64),
-    )[:2]
-    return len(pts), len(segments)
+    )
 
 
 def faces_containing(
