@@ -10,16 +10,16 @@ through a *feature cache* made once per dataset (:func:`build_cache`, a file
   against the row's stored α and ρ;
 * the env's own per-vertex / per-edge features of that state are taken from
   :func:`fold_env.envs.origami.observation.node_edge_features` (the features the proposer
-  and the RL baselines see). The CP constants (paper position, labels, length, direction)
-  are kept once per instance, the state's columns (α, ρ, z, folded position and direction)
-  once per row;
+  and the RL baselines see). The CP constants (paper position, labels, length, direction,
+  and G*'s faces, which the model reads for face orientations) are kept once per
+  instance, the state's columns (α, ρ, z, folded position and direction) once per row;
 * the goal-progress target (the goal distance of the next state to the instance's target,
   :func:`fold_env.envs.origami.reward.goal_distance`) and whether the action is in the
   env's cheap candidate mask (:class:`~fold_env.envs.origami.masks.CandidateMasker`, for
   the baseline) are computed per row.
 
 Rebuilding states is what costs (building the instances, a Level-0 step per prefix row):
-about a minute for the default dataset on two processes, once. A batch is then a few
+4–6 minutes for the default dataset on two processes of a busy 2-core machine, once. A batch is then a few
 numpy gathers (:meth:`FeatureStore.batch`), concatenated graphs with offsets, no padding.
 """
 

@@ -5,7 +5,8 @@ transitions of the split's instances, seed 0) is run through the checkpoint (the
 one by default) and scored by :mod:`world_model.metrics` with 95% bootstrap intervals over
 instances. ``--limit N`` keeps the first N instances of the dataset. ``--json`` prints one
 JSON object: ``validity_auroc, mask_iou, violation_auroc, reason_acc, delta_mae,
-goal_mae`` (each ``{"value", "ci"}``), the secondary metrics, and ``n``.
+goal_mae`` (each ``{"value", "ci"}``; ``null`` where a subset has nothing to score), the
+secondary metrics, and ``n``.
 
 :class:`OpBaseline` is the no-graph-learning reference row: it sees only the op and
 whether the action is in the env's cheap candidate mask
@@ -222,7 +223,7 @@ def eval_main(args: Any) -> int:
         print(f"learn2fold eval wm: error: {exc}", file=sys.stderr)
         return 2
     if getattr(args, "json", False):
-        print(json.dumps(table))
+        print(json.dumps(_finite(table)))
         return 0
     n = table["n"]
     print(f"world model on {args.split} ({n['rows']} rows, {n['instances']} instances)")
@@ -230,3 +231,15 @@ def eval_main(args: Any) -> int:
         m = table[name]
         print(f"  {name:16s} {m['value']:.4f}  [{m['ci'][0]:.4f}, {m['ci'][1]:.4f}]")
     return 0
+
+
+def _finite(x: Any) -> Any:
+    """NaN (a metric with no rows to score, e.g. a class absent under ``--limit``) as null:
+    strict JSON has no NaN."""
+    if isinstance(x, float) and not np.isfinite(x):
+        return None
+    if isinstance(x, dict):
+        return {k: _finite(v) for k, v in x.items()}
+    if isinstance(x, list):
+        return [_finite(v) for v in x]
+    return x

@@ -13,8 +13,10 @@ side, scope and angle tokens (a "none" token for unused slots) embedded into the
 latent, the seed edge marked, and every vertex's signed distance to the seed's line, in the
 folded view (its sign made independent of the turn-over mirror) and on the paper (times
 the side's sign, so positive is the side that is asked to move), with on-line flags, and
-per edge whether its folded image lies on the line or crosses it, and its turn from the
-paper direction to the folded one (cos, sin).
+per edge whether its folded image lies on the line or crosses it, its turn from the
+paper direction to the folded one (cos, sin), and whether its two faces show their front
+or their back to the viewer (signed areas of G*'s faces, paper against folded), which
+decides the sign of a fold's Δα.
 
 **Network**: encoders (node, edge, global) → ``layers`` residual blocks, each updating the
 edges from their two endpoints and the global latent, the nodes from the mean of their
