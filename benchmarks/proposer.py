@@ -167,6 +167,9 @@ def sample(args: argparse.Namespace) -> None:
         rows.append((name, med, p95))
         print(f"{name}: median {med:.2f} ms, p95 {p95:.2f} ms")
     load = os.getloadavg()[0]
+    from benchmarks.level0 import speed_probe_ms
+
+    probe = speed_probe_ms(51)
     body = "| call | median (ms) | p95 (ms) |\n|---|---|---|\n" + "\n".join(
         f"| {n} | {m:.2f} | {p:.2f} |" for n, m, p in rows
     )
@@ -174,7 +177,8 @@ def sample(args: argparse.Namespace) -> None:
     notes = (
         f"`Proposer.propose` on the reference crane ({inst.cp.n_edges} edges) after its first "
         f"{k0} steps, shipped checkpoint, one torch thread, {args.repeat} calls per row; "
-        f"load average {load:.1f} on the 2 shared cores while it ran. Target (issue 19): "
+        f"load average {load:.1f} on the 2 shared cores while it ran (Level-0 speed probe "
+        f"{probe:.3f} ms: `benchmarks/level0.py`'s measure of the VM's speed). Target (issue 19): "
         f"K = 8 samples on a crane-size state ≤ 10 ms median — {verdict} "
         f"({rows[0][1]:.2f} ms for a new state)."
     )
@@ -244,9 +248,11 @@ def train_bench(args: argparse.Namespace) -> None:
     stop.set()
     meta = json.loads(path.with_suffix(".json").read_text())["training"]
     size = path.stat().st_size + path.with_suffix(".json").stat().st_size
-    others = sorted(
-        {p for snap in busy for p in snap if "proposer" not in p and "train lm" not in p}
-    )
+    others = [
+        f"{cmd} (up to {pct:.0f}% CPU)"
+        for cmd, pct in sorted(busy.items(), key=lambda kv: -kv[1])
+        if "benchmarks/proposer.py" not in cmd
+    ]
     mean_load = statistics.mean(loads) if loads else os.getloadavg()[0]
     print(f"cache {t_cache:.0f} s, training {t_train:.0f} s, model {size / 1e6:.2f} MB")
     body = f"""| part | wall time |

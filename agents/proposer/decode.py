@@ -160,33 +160,39 @@ def sample_ids(
     logp = torch.zeros(k, device=dev)
     slogp = torch.zeros(k, device=dev)
     e_max = _e_max(ctx)
+    weighted = suffix is not None or edge_mass is not None
     for j in range(5):
-        if j > 0:  # a slot every row's op leaves unused is NONE: no model pass needed
+        if j == 0:
+            gram = op_mask(ctx.n_edges, e_max)
+        else:  # a slot every row's op leaves unused is NONE: no model pass needed
             gram = slot_mask(j, tokens[:, 0], ctx.n_edges, e_max)
             if bool((gram.sum(1) == 1).all()):
                 tokens = torch.cat([tokens, gram.float().argmax(1, keepdim=True)], 1)
                 continue
         raw = model.next_logits(rows, tokens)
-        masked = constrained_logits(j, raw, tokens, rows)
+        masked = raw.masked_fill(~gram, NEG)
         lp = torch.log_softmax(masked, -1)
         if be is not None and j <= 1:
             masked = constrained_logits(j, raw, tokens, rows, be)
-        w = torch.softmax(masked / temperature, -1)
-        allowed = torch.ones_like(w)
-        if j == 0 and edge_mass is not None:
-            allowed = allowed - edge_mass[None, :]
-        if suffix is not None:
-            match = (tokens[:, None, :] == ban[None, :, :j]).all(-1).float()  # (k, nb)
-            sub = torch.zeros_like(w)
-            sub.scatter_add_(1, ban[:, j].expand(k, -1), match * suffix[:, j][None, :])
-            allowed = allowed - sub
-        # A(P + x) = 1 - (banned mass) suffers cancellation: below _MIN_ALLOWED the whole
-        # subtree counts as banned
-        w = w * torch.where(allowed < _MIN_ALLOWED, 0.0, allowed)
-        total = w.sum(1, keepdim=True)
-        if j == 0 and float(total.max()) <= 0:
+        w = torch.softmax(masked if temperature == 1 else masked / temperature, -1)
+        if weighted:
+            allowed = torch.ones_like(w)
+            if j == 0 and edge_mass is not None:
+                allowed = allowed - edge_mass[None, :]
+            if suffix is not None:
+                match = (tokens[:, None, :] == ban[None, :, :j]).all(-1).float()  # (k, nb)
+                sub = torch.zeros_like(w)
+                sub.scatter_add_(1, ban[:, j].expand(k, -1), match * suffix[:, j][None, :])
+                allowed = allowed - sub
+            # A(P + x) = 1 - (banned mass) suffers cancellation: below _MIN_ALLOWED the
+            # whole subtree counts as banned
+            w = w * torch.where(allowed < _MIN_ALLOWED, 0.0, allowed)
+            total = w.sum(1, keepdim=True)
+            if j == 0 and float(total.max()) <= 0:
+                return tokens.new_zeros(0, 5), logp[:0], slogp[:0]
+            w = w / total.clamp(min=1e-30)
+        elif j == 0 and not bool(gram.any()):  # banned edges left no op at all
             return tokens.new_zeros(0, 5), logp[:0], slogp[:0]
-        w = w / total.clamp(min=1e-30)
         if top_p < 1:
             w = _nucleus(w, top_p)
         x = torch.multinomial(w, 1, generator=generator)

@@ -154,6 +154,9 @@ def eval_main(args: argparse.Namespace) -> int:
     """The ``learn2fold eval lm`` entry point."""
     from learnkit.checkpoint import CheckpointError
 
+    # one thread: the model is small, its batches are dominated by per-op overhead, and on a
+    # shared 2-core machine a second thread was measured 3.5x slower, not faster
+    torch.set_num_threads(1)
     try:
         proposer = Proposer.load(args.checkpoint)
     except (CheckpointError, FileNotFoundError) as exc:

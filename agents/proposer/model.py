@@ -93,6 +93,30 @@ _Z = [EDGE_FEATURES.index(f"z_{c}") for c in Z_CLASSES]
 _Z0 = [EDGE_FEATURES.index(f"z0_{c}") for c in Z_CLASSES]
 
 
+def _lex_order(
+    a: torch.Tensor, b: torch.Tensor, tol_a: float, tol_b: float, valid: torch.Tensor
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """Per row, the lexicographic order of the pairs (a, b) with tolerances — values within
+    ``tol`` of their sorted neighbour count as equal (as rounding would, but with no bin
+    boundaries to split them) — and each element's group of equal pairs (group ids ascend
+    in that order). Invalid elements sort last, each in a group of its own."""
+    big = torch.finfo(a.dtype).max / 4
+    pos = torch.arange(a.shape[1], device=a.device).expand_as(a)
+    a = torch.where(valid, a, big)
+    sa, oa = torch.sort(a, dim=1, stable=True)
+    new_a = torch.ones_like(sa, dtype=torch.bool)
+    new_a[:, 1:] = (sa[:, 1:] - sa[:, :-1] > tol_a) | ~valid.gather(1, oa)[:, 1:]
+    ga = torch.empty_like(pos).scatter_(1, oa, new_a.long().cumsum(1))
+    bb = torch.where(valid, b, big)
+    ob = torch.sort(bb, dim=1, stable=True)[1]
+    order = ob.gather(1, torch.sort(ga.gather(1, ob), dim=1, stable=True)[1])
+    sg, sb = ga.gather(1, order), bb.gather(1, order)
+    new = torch.ones_like(sg, dtype=torch.bool)
+    new[:, 1:] = (sg[:, 1:] != sg[:, :-1]) | (sb[:, 1:] - sb[:, :-1] > tol_b)
+    group = torch.empty_like(pos).scatter_(1, order, new.long().cumsum(1) - 1)
+    return order, group
+
+
 def edge_geometry(b: Batch) -> torch.Tensor:
     """(B, E, N_GEOMETRY) features of each edge's line, from the canonical features alone —
     in the paper (CP) frame and in the folded frame: the fractions of the CP's vertices, of
@@ -101,69 +125,72 @@ def edge_geometry(b: Batch) -> torch.Tensor:
     fold along it would move: the ``side`` slot), and among the edges lying on the same
     line, how many there are (/10) and the rank of this one by canonical index (its
     fraction, and whether it is the first: grounding names a fold by the lowest-index seed
-    on its line). Lines are compared by quantized (angle mod π, offset) keys."""
+    on its line). Lines are compared by (angle mod π, offset) with tolerances
+    (:func:`_lex_order`): no rounding bins to split a line at a bin boundary."""
     n_b, n_e = b.links.shape[:2]
     n_v = b.nodes.shape[1]
-    out = []
-    vmask = b.node_mask[:, None, :].float()
-    nv = vmask.sum(-1).clamp(min=1)
-    emask = b.edge_mask
-    pos_e = torch.arange(n_e, device=b.links.device).expand(n_b, n_e)
+    dev = b.links.device
+    # the paper frame and the folded frame as one batch of 2B rows
+    pos = torch.cat([b.nodes[..., 0:2], b.nodes[..., 2:4]]).double()  # (2B, V, 2)
+    links = b.links.repeat(2, 1, 1)
+    emask = b.edge_mask.repeat(2, 1)
+    vmask = b.node_mask.repeat(2, 1).float()
     z_now, z_final = b.edges[..., _Z], b.edges[..., _Z0]
-    unfinished = (z_now.argmax(-1) != z_final.argmax(-1)) & emask
-    w_edges = torch.stack([emask.float(), unfinished.float()], -1)  # (B, E, 2)
-    n_edges = emask.sum(-1, keepdim=True).clamp(min=1).float()
-    off = torch.arange(n_b, device=b.links.device)[:, None] * n_v
-    for cols in ((0, 1), (2, 3)):  # paper x, y; folded x, y (NODE_FEATURES order)
-        pos = b.nodes[..., list(cols)].double()  # (B, V, 2)
-        flat = pos.reshape(n_b * n_v, 2)
-        a = flat[(b.links[..., 0] + off).reshape(-1)].reshape(n_b, n_e, 2)
-        c = flat[(b.links[..., 1] + off).reshape(-1)].reshape(n_b, n_e, 2)
-        d = c - a
-        d = d / d.norm(dim=-1, keepdim=True).clamp(min=1e-12)
-        # signed distance of every vertex to every edge's line: (B, E, V)
-        cross = torch.baddbmm(
-            (d[..., 1] * a[..., 0] - d[..., 0] * a[..., 1])[..., None],
-            torch.stack([-d[..., 1], d[..., 0]], -1),
-            pos.transpose(1, 2),
-        )
-        left = torch.bmm((cross > _TOL).float(), vmask.transpose(1, 2))[..., 0] / nv
-        right = torch.bmm((cross < -_TOL).float(), vmask.transpose(1, 2))[..., 0] / nv
-        mid = (a + c) / 2  # edge midpoints: (B, E, 2); their signed distances (B, E, E)
-        cross_e = torch.baddbmm(
-            (d[..., 1] * a[..., 0] - d[..., 0] * a[..., 1])[..., None],
-            torch.stack([-d[..., 1], d[..., 0]], -1),
-            mid.transpose(1, 2),
-        )
-        left_e = torch.bmm((cross_e > _TOL).float(), w_edges) / n_edges[..., None]
-        right_e = torch.bmm((cross_e < -_TOL).float(), w_edges) / n_edges[..., None]
-        # edges on one line share a quantized (angle mod π, offset) key; a stable sort by
-        # key keeps index order inside a line, so a position minus its line's start is
-        # the rank by canonical index
-        theta = torch.atan2(d[..., 1], d[..., 0]) % math.pi  # the line's angle mod π
-        theta = torch.where(theta > math.pi - 1e-4, theta - math.pi, theta)
-        ux, uy = torch.cos(theta), torch.sin(theta)  # its direction, the same for u→v, v→u
-        offset = ux * a[..., 1] - uy * a[..., 0]
-        key = torch.round(theta / 2e-4).long() * (1 << 24) + torch.round(offset / 2e-4).long()
-        key = torch.where(emask, key + (1 << 23), -1 - pos_e)  # padding: a line of its own
-        sk, order = torch.sort(key, dim=1, stable=True)
-        new = torch.ones_like(sk, dtype=torch.bool)
-        new[:, 1:] = sk[:, 1:] != sk[:, :-1]
-        group = new.long().cumsum(1) - 1
-        start = torch.where(new, pos_e, 0).cummax(1).values
-        count_g = torch.zeros(n_b, n_e, device=key.device).scatter_add_(
-            1, group, torch.ones(n_b, n_e, device=key.device)
-        )
-        rank = torch.empty(n_b, n_e, device=key.device).scatter_(1, order, (pos_e - start).float())
-        count = torch.empty(n_b, n_e, device=key.device).scatter_(
-            1, order, count_g.gather(1, group)
-        )
-        gid = torch.empty_like(group).scatter_(1, order, group)  # each edge's line, by frame
-        out += [left.float(), right.float(), *left_e.unbind(-1), *right_e.unbind(-1)]
-        out += [(count / 10).clamp(max=2), rank / count]
-        out.append((rank == 0).float())
-    out += _symmetry_ranks(b, gid, count)  # the folded frame's lines
-    return torch.stack(out, -1) * emask[..., None]
+    unfinished = ((z_now.argmax(-1) != z_final.argmax(-1)) & b.edge_mask).repeat(2, 1)
+    nv = vmask.sum(-1, keepdim=True).clamp(min=1)
+    ne = emask.sum(-1, keepdim=True).clamp(min=1).float()
+    # per point (V vertices, then E edge midpoints): weights of the three side counts
+    weights = torch.cat(
+        [
+            torch.stack([vmask, torch.zeros_like(vmask), torch.zeros_like(vmask)], -1),
+            torch.stack(
+                [torch.zeros_like(ne).expand_as(emask), emask.float(), unfinished.float()], -1
+            ),
+        ],
+        1,
+    )  # (2B, V + E, 3)
+    m = 2 * n_b
+    off = torch.arange(m, device=dev)[:, None] * n_v
+    flat = pos.reshape(m * n_v, 2)
+    a = flat[(links[..., 0] + off).reshape(-1)].reshape(m, n_e, 2)
+    c = flat[(links[..., 1] + off).reshape(-1)].reshape(m, n_e, 2)
+    d = c - a
+    d = d / d.norm(dim=-1, keepdim=True).clamp(min=1e-12)
+    pts = torch.cat([pos, (a + c) / 2], 1)  # (2B, V + E, 2)
+    # signed distance of every vertex and edge midpoint to every edge's line
+    cross = torch.baddbmm(
+        (d[..., 1] * a[..., 0] - d[..., 0] * a[..., 1])[..., None],
+        torch.stack([-d[..., 1], d[..., 0]], -1),
+        pts.transpose(1, 2),
+    )  # (2B, E, V + E)
+    scale = torch.cat([nv, ne, ne], -1)[:, None, :]
+    left = torch.bmm((cross > _TOL).double(), weights.double()) / scale  # (2B, E, 3)
+    right = torch.bmm((cross < -_TOL).double(), weights.double()) / scale
+    # edges on one line share (angle mod π, offset) up to a tolerance; a stable sort by
+    # line keeps index order inside a line, so a position minus its line's start is the
+    # rank by canonical index
+    theta = torch.atan2(d[..., 1], d[..., 0]) % math.pi  # the line's angle mod π
+    theta = torch.where(theta > math.pi - 1e-4, theta - math.pi, theta)
+    ux, uy = torch.cos(theta), torch.sin(theta)  # its direction, the same for u→v, v→u
+    offset = ux * a[..., 1] - uy * a[..., 0]
+    pos_e = torch.arange(n_e, device=dev).expand(m, n_e)
+    _, gid = _lex_order(theta, offset, 1e-4, _TOL, emask)  # each edge's line
+    order = torch.sort(gid, dim=1, stable=True)[1]
+    group = gid.gather(1, order)
+    new = torch.ones_like(group, dtype=torch.bool)
+    new[:, 1:] = group[:, 1:] != group[:, :-1]
+    start = torch.where(new, pos_e, 0).cummax(1).values
+    count_g = torch.zeros(m, n_e, device=dev).scatter_add_(1, group, torch.ones(m, n_e, device=dev))
+    rank = torch.empty(m, n_e, device=dev).scatter_(1, order, (pos_e - start).float())
+    count = torch.empty(m, n_e, device=dev).scatter_(1, order, count_g.gather(1, group))
+    out = []
+    for half in (slice(0, n_b), slice(n_b, m)):  # paper, then folded
+        lf, rt = left[half].float(), right[half].float()
+        out += [lf[..., 0], rt[..., 0], lf[..., 1], lf[..., 2], rt[..., 1], rt[..., 2]]
+        cnt, rk = count[half], rank[half]
+        out += [(cnt / 10).clamp(max=2), rk / cnt, (rk == 0).float()]
+    out += _symmetry_ranks(b, gid[n_b:], count[n_b:])  # the folded frame's lines
+    return torch.stack(out, -1) * b.edge_mask[..., None]
 
 
 #: The 8 symmetries of the square about its centre, as (x, y) → (sx·(x|y), sy·(y|x)).
@@ -190,12 +217,10 @@ def _symmetry_ranks(b: Batch, gid: torch.Tensor, count: torch.Tensor) -> list[to
     sy = torch.tensor([g[2] for g in _SYMMETRIES], dtype=xy.dtype, device=dev)[:, None, None]
     x = sx * torch.where(swap, xy[..., 1], xy[..., 0])  # (S, B, V): the mapped coordinates
     y = sy * torch.where(swap, xy[..., 0], xy[..., 1])
-    key = torch.round(x / 1e-4).long() * (1 << 20) + torch.round(y / 1e-4).long()
-    pos_v = torch.arange(n_v, device=dev).expand(n_s, n_b, n_v)
-    key = torch.where(b.node_mask, key, (1 << 40) + pos_v).reshape(n_s * n_b, n_v)
-    rank_v = torch.empty_like(key).scatter_(
-        1, torch.sort(key, dim=1, stable=True)[1], pos_v.reshape(n_s * n_b, n_v)
-    )
+    valid = b.node_mask.expand(n_s, n_b, n_v).reshape(n_s * n_b, n_v)
+    order_v, _ = _lex_order(x.reshape(n_s * n_b, n_v), y.reshape(n_s * n_b, n_v), 1e-6, 1e-6, valid)
+    pos_v = torch.arange(n_v, device=dev).expand(n_s * n_b, n_v)
+    rank_v = torch.empty_like(order_v).scatter_(1, order_v, pos_v)  # Φ's vertex order under g
     off = torch.arange(n_s * n_b, device=dev)[:, None] * n_v
     links = b.links.repeat(n_s, 1, 1)  # (S·B, E, 2)
     flat = rank_v.reshape(-1)

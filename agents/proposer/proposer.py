@@ -182,7 +182,8 @@ class Proposer:
         if banned_edges:
             be = torch.zeros(1, ctx.edge_h.shape[1], dtype=torch.bool, device=self.device)
             be[0, [e for e in banned_edges if 0 <= e < n_e]] = True
-        banned = [action_to_ids(a) for a in banned_actions]
+        # an action on an edge this CP lacks can never be drawn: nothing to ban
+        banned = [action_to_ids(a) for a in banned_actions if a.edge is None or a.edge < n_e]
         with torch.inference_mode():
             if greedy:
                 found = top_k_ids(self.model, ctx, k, banned_edges=be, banned=[banned])[0]

@@ -46,7 +46,7 @@ from .model import ProposerLM
 from .proposer import Proposer
 from .tokenizer import WordTokenizer
 
-__all__ = ["install", "prompt_table", "train", "train_main"]
+__all__ = ["ResumeError", "install", "prompt_table", "train", "train_main"]
 
 #: Config keys that may change between a run and its resumption.
 _RESUMABLE = {
@@ -60,10 +60,19 @@ _RESUMABLE = {
 }
 
 
+class ResumeError(ValueError):
+    """``--resume`` without a stopped run to continue, or with another config."""
+
+
 def train_main(config_path: str | None, overrides: list[str], out: str, resume: bool) -> int:
-    """The ``learn2fold train lm`` entry point: 0 on a finished run."""
+    """The ``learn2fold train lm`` entry point: 0 on a finished run (or one stopped by
+    ``max_minutes`` / ``max_steps``), 2 on a bad config or an impossible ``--resume``."""
     cfg = load_config(TrainConfig, config_path, overrides)
-    train(cfg, out, resume=resume)
+    try:
+        train(cfg, out, resume=resume)
+    except ResumeError as exc:
+        print(f"learn2fold train lm: error: {exc}", file=sys.stderr)
+        return 2
     return 0
 
 
@@ -126,6 +135,16 @@ def teacher_forced(
 def train(cfg: TrainConfig, out: str | Path, *, resume: bool = False) -> Path:
     """Run one training; returns the path of the final ``model.safetensors``."""
     out = Path(out)
+    last = out / "last.safetensors"
+    run_cfg = config_dict(cfg)
+    if resume:  # checked first: a run that cannot resume fails before any work
+        if not last.exists():
+            raise ResumeError(f"--resume: {last} does not exist (nothing to resume)")
+        with open(last.with_suffix(".json")) as fh:
+            old = json.load(fh).get("config", {})
+        diff = sorted(k for k in run_cfg if k not in _RESUMABLE and old.get(k) != run_cfg[k])
+        if diff:
+            raise ResumeError(f"--resume: the config differs from the stopped run's in {diff}")
     device = pick_device(cfg.device)
     ddp = ddp_context(device)
     if device.type == "cuda" and ddp.world_size > 1:
@@ -172,16 +191,7 @@ def train(cfg: TrainConfig, out: str | Path, *, resume: bool = False) -> Path:
     total = per_epoch * cfg.epochs
     sched = torch.optim.lr_scheduler.LambdaLR(opt, _schedule(cfg, total))
     counters = {"epoch": 0, "batch": 0, "step": 0, "seconds": 0.0, "examples": 0}
-    last = out / "last.safetensors"
-    run_cfg = config_dict(cfg)
     if resume:
-        if not last.exists():
-            raise FileNotFoundError(f"--resume: {last} does not exist (nothing to resume)")
-        with open(last.with_suffix(".json")) as fh:
-            old = json.load(fh).get("config", {})
-        diff = sorted(k for k in run_cfg if k not in _RESUMABLE and old.get(k) != run_cfg[k])
-        if diff:
-            raise ValueError(f"--resume: the config differs from the stopped run's in {diff}")
         counters = load_training_state(last, model, opt, sched)
     negatives = _negatives(cfg, data, ids) if cfg.unlikelihood_weight > 0 else None
 

@@ -378,3 +378,102 @@ def test_shipped_tokenizer_is_the_training_prompts_vocabulary():
     built = WordTokenizer.build(p.text for p in load_prompts("train"))
     assert shipped.words == built.words
     assert shipped.encode("fold a zorblax")[-1] == 1  # <unk>
+
+
+def test_constraints_outside_this_cp_are_ignored(prop, dog):
+    """A banned edge or action beyond this CP's edges (a planner's stale constraint) is
+    harmless; scoring such an action gives a (near) zero probability."""
+    far = FoldAction.make("valley", dog.cp.n_edges + 5, "left", "all", 180)
+    props = prop.propose(
+        PROMPT, dog, dog.states[0], k=4, banned_edges=[10_000], banned_actions=[far], seed=0
+    )
+    assert len(props) == 4
+    assert prop.score(PROMPT, dog, dog.states[0], [far])[0] < -1e8
+
+
+def _signed(d: np.ndarray, a: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """Signed distances of points ``q`` to the line through ``a`` along unit ``d``."""
+    return d[0] * (q[:, 1] - a[1]) - d[1] * (q[:, 0] - a[0])
+
+
+def _brute_geometry(nodes, links, edges):
+    """edge_geometry's per-frame features (18) by explicit loops over edges and points."""
+    from agents.proposer.model import _TOL, _Z, _Z0
+
+    unf = edges[:, _Z].argmax(1) != edges[:, _Z0].argmax(1)
+    n_v, n_e = len(nodes), len(links)
+    out = np.zeros((n_e, 18))
+    for base, cols in ((0, [0, 1]), (9, [2, 3])):
+        p = nodes[:, cols].astype(float)
+        a, c = p[links[:, 0]], p[links[:, 1]]
+        d = (c - a) / np.linalg.norm(c - a, axis=1, keepdims=True)
+        mid = (a + c) / 2
+        for e in range(n_e):
+            cv, cm = _signed(d[e], a[e], p), _signed(d[e], a[e], mid)
+            on = (abs(_signed(d[e], a[e], a)) < _TOL) & (abs(_signed(d[e], a[e], c)) < _TOL)
+            rank = on[:e].sum()
+            out[e, base : base + 9] = [
+                (cv > _TOL).sum() / n_v,
+                (cv < -_TOL).sum() / n_v,
+                (cm > _TOL).sum() / n_e,
+                ((cm > _TOL) & unf).sum() / n_e,
+                (cm < -_TOL).sum() / n_e,
+                ((cm < -_TOL) & unf).sum() / n_e,
+                min(on.sum() / 10, 2),
+                rank / on.sum(),
+                float(rank == 0),
+            ]
+    return out
+
+
+def test_edge_geometry_matches_a_brute_force_computation():
+    """The derived line features (sides, lines, ranks under the 8 symmetries' orders) equal
+    explicit loops, on the dog face and on a folded crane state, batched with padding."""
+    from agents.proposer.data import make_batch
+    from agents.proposer.features import step_features
+    from agents.proposer.model import _SYMMETRIES, edge_geometry
+
+    crane = get_instance("crane/neck=0.43,tail=0.42,head=0.114701/identity")
+    dog = get_instance(DOG)
+    feats = [step_features(dog, dog.states[2]), step_features(crane, crane.states[6])]
+    b = make_batch(
+        [f.nodes for f in feats],
+        [f.edges for f in feats],
+        [f.links for f in feats],
+        np.stack([f.glob for f in feats]),
+        np.array([f.prev for f in feats]),
+        [[2], [3]],
+    )
+    got = edge_geometry(b).numpy()
+    for i, f in enumerate(feats):
+        n_e = len(f.links)
+        np.testing.assert_allclose(
+            got[i, :n_e, :18], _brute_geometry(f.nodes, f.links, f.edges), atol=1e-6
+        )
+        assert not got[i, n_e:].any()  # padding edges stay zero
+        p, links = f.nodes.astype(float), f.links
+        fold = p[:, 2:4]
+        a, c = fold[links[:, 0]], fold[links[:, 1]]
+        d = (c - a) / np.linalg.norm(c - a, axis=1, keepdims=True)
+        for s, (swap, sx, sy) in enumerate(_SYMMETRIES):
+            x, y = (p[:, 1], p[:, 0]) if swap else (p[:, 0], p[:, 1])
+            order = np.lexsort((np.round(sy * y, 6), np.round(sx * x, 6)))
+            rank_v = np.empty(len(p), int)
+            rank_v[order] = np.arange(len(p))
+            key = np.minimum(rank_v[links[:, 0]], rank_v[links[:, 1]]) * len(p) + np.maximum(
+                rank_v[links[:, 0]], rank_v[links[:, 1]]
+            )
+            for e in range(n_e):
+                on = np.nonzero(
+                    (abs(_signed(d[e], a[e], a)) < 1e-5) & (abs(_signed(d[e], a[e], c)) < 1e-5)
+                )[0]
+                assert got[i, e, 18 + s] == float(key[e] == key[on].min())
+                assert abs(got[i, e, 26 + s] - (key[on] < key[e]).sum() / len(on)) < 1e-6
+                assert got[i, e, 34 + s] == float(rank_v[links[e, 0]] > rank_v[links[e, 1]])
+
+
+def test_resume_without_a_stopped_run_is_a_clean_error(tmp_path, capsys):
+    from agents.proposer.train import train_main
+
+    assert train_main(None, ["progress=false"], str(tmp_path / "nothing"), True) == 2
+    assert "nothing to resume" in capsys.readouterr().err
