@@ -7,25 +7,43 @@ For a state s_t with context C_t (prompt, G*, s_t, the actions so far):
    duplicates merged.
 2. **Filter** (``use_level0``): each candidate is stepped by Level-0; rejected ones are
    dropped (and remembered for this state: never proposed again) with their reasons.
+   With ``avoid_cycles``, a valid action whose exact next state this episode has
+   already been in (turn over twice, rotate and rotate back) is dropped too, with the
+   reason ``revisits_state``: Level-0 is deterministic, so a cycle only spends steps.
 3. **Score** every remaining candidate with the world model M_φ (one forward pass):
 
        J = (1/|a|) log π_θ(a | C_t) − λ_goal U_goal(ŝ_{t+1}) + λ_cst log(ε + 1 − ‖ĉ_{t+1}‖∞)
 
    where ŝ_{t+1} is the world model's residual next state and ĉ_{t+1} its per-edge
-   violation likelihood. U_goal is the goal distance after the step, from the source
+   violation likelihood: P(edge e is violated) = P(invalid) · P(e | invalid), the world
+   model's validity head times its violation head (trained on invalid transitions only,
+   so it is the conditional; on a valid-looking action alone it says which edge would
+   break, not whether one does). U_goal is the goal distance after the step, from the source
    ``goal`` names: ``"wm_state"`` — the fraction of creases whose predicted angle misses
    the target's (ŝ against α*); ``"wm_head"`` — the world model's goal-progress head;
    ``"level0"`` — the exact next state's distance, where Level-0 ran (free: the filter
-   computed that state). ``horizon = 2`` extends each candidate's imagined trajectory:
-   from its next state the proposer proposes again (greedy, ``k_rollout`` actions), the
-   world model predicts where those lead, and U_goal becomes the best distance reached
-   (one step further is not possible: a world-model step predicts angles, not a
-   :class:`FoldState` the proposer could read).
-4. **Re-sample** when no candidate is left or the best J is under τ: the M edges the world
-   model finds most likely to be violated (ĉ, the maximum over this round's candidates)
-   are banned as seed edges, and the proposer samples again under the bans, at most
-   ``max_resample`` times. If every round fails, the best candidate seen is taken; with
-   none valid (Level-0 mode), ``stop`` (always valid).
+   computed that state). ``stop`` ends the episode, so the distance it leaves is final,
+   not a step on the way: a ``stop`` candidate pays ``λ_stop · U_goal`` more (the
+   paper's score leaves the terminal action to the proposer's likelihood, and the
+   proposer, trained on programs that all end in ``stop``, often proposes it early).
+   ``horizon`` > 1 extends each candidate's imagined trajectory past its exact next
+   state, the proposer proposing each further step (greedy, ``k_rollout`` actions), in
+   one of two ways (``rollout``): ``"wm"`` — the world model predicts where the
+   proposals lead, one step (``horizon = 2`` only: a world-model step predicts angles,
+   not a :class:`FoldState` the proposer could read); ``"level0"`` — the trajectory runs
+   on Level-0's exact states, up to ``horizon − 1`` steps, each the most likely proposal
+   Level-0 accepts. U_goal becomes the best distance reached on the way; a trajectory
+   that reaches a state with no valid proposal (a dead end: nothing left to fold, short
+   of the target) or proposes ``stop`` short of the target is a *predicted failure*
+   and counts as distance 1.
+4. **Re-sample** when no candidate is left, the best J is under τ, or every candidate is
+   a predicted failure: this round's candidates are banned (the proposer draws new
+   actions), the M edges the world model finds most likely to be violated (ĉ, the
+   maximum over this round's candidates) are banned as seed edges, and the proposer
+   samples again under the bans, at most ``max_resample`` times, each round
+   ``resample_temperature`` warmer than the last. If every round fails, the best
+   candidate seen is taken (one that is not a predicted failure first); with none valid
+   (Level-0 mode), ``stop`` (always valid).
 
 The ablations are the same planner with parts switched off (:func:`make_planner`):
 ``lm`` (the proposer's most likely action; no Level-0, no world model), ``lm_wm`` (world
@@ -67,27 +85,42 @@ class MPCConfig:
     top_p: float = 0.95
     lambda_goal: float = 4.0
     lambda_cst: float = 0.5
+    lambda_stop: float = 0.0
     epsilon: float = 0.05
     tau: float = -8.0
     top_m: int = 3
     max_resample: int = 3
+    resample_temperature: float = 0.0
     horizon: int = 1
+    rollout: str = "wm"
     k_rollout: int = 4
     goal: str = "level0"
+    avoid_cycles: bool = True
     use_level0: bool = True
     use_wm: bool = True
 
     def __post_init__(self) -> None:
         if self.k < 1 or self.max_resample < 0 or self.top_m < 0:
             raise ValueError("k must be ≥ 1, max_resample and top_m ≥ 0")
-        if self.horizon not in (1, 2):
+        if self.rollout not in ("wm", "level0"):
+            raise ValueError("rollout must be 'wm' or 'level0'")
+        if self.horizon < 1 or (self.rollout == "wm" and self.horizon > 2):
             # A world-model step predicts angles, not a FoldState with faces and layers,
-            # so an imagined trajectory can extend one step past an exact state, no more.
-            raise ValueError("horizon must be 1 or 2")
+            # so a world-model trajectory extends one step past an exact state, no more.
+            raise ValueError("horizon must be ≥ 1, and 1 or 2 with rollout 'wm'")
+        if self.k_rollout < 1:
+            raise ValueError("k_rollout must be ≥ 1")
         if self.goal not in ("wm_state", "wm_head", "level0"):
             raise ValueError("goal must be 'wm_state', 'wm_head' or 'level0'")
         if self.epsilon <= 0:
             raise ValueError("epsilon must be > 0")
+        if self.lambda_stop < 0 or self.resample_temperature < 0 or self.temperature <= 0:
+            raise ValueError("lambda_stop and resample_temperature must be ≥ 0, temperature > 0")
+
+
+def _state_id(state: FoldState) -> bytes:
+    """A state's identity up to its step counter (the same sheet, however it got there)."""
+    return state.evolve(t=0).key
 
 
 def _predicted_distance(task: EnvTask, next_alpha: np.ndarray) -> np.ndarray:
@@ -128,11 +161,13 @@ class Learn2FoldMPC:
     def reset(self, task: EnvTask, prompt: str, seed: int) -> None:
         self._task, self._prompt, self._seed = task, prompt, int(seed)
         self._history = []
+        self._visited: set[bytes] = set()
 
     def act(self, state: FoldState) -> Decision:
         if self._task is None:
             raise RuntimeError("Learn2FoldMPC.act before reset")
         t0 = time.perf_counter()
+        self._visited.add(_state_id(state))
         if not self.config.use_wm and not self.config.use_level0:
             decision = self._lm_only(state)
         else:
@@ -151,7 +186,7 @@ class Learn2FoldMPC:
             state,
             self._history,
             k=c.k,
-            temperature=c.temperature,
+            temperature=c.temperature + attempt * c.resample_temperature,
             top_p=c.top_p,
             banned_edges=sorted(banned_edges),
             banned_actions=sorted(banned, key=lambda a: a.to_text()),
@@ -175,39 +210,54 @@ class Learn2FoldMPC:
 
     def _scores(
         self, state: FoldState, cands: list, results: list | None
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(J, U_goal, ‖ĉ‖∞) per candidate, and the per-edge violation maxima."""
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Per candidate: J, U_goal, the constraint ‖ĉ‖∞ and whether the exact rollout
+        predicts a failure."""
         c, task = self.config, self._task
         assert task is not None
         lp = np.array([p.logp / max(1, p.n_slots) for p in cands])
-        if not c.use_wm:
-            u = np.array(
+        failed = np.zeros(len(cands), dtype=bool)
+        exact = None
+        if results is not None:
+            exact = np.array(
                 [
                     goal_distance(r.next_state.alpha, task.target_alpha, task.creases)
                     for r in results
                 ]
             )
-            return lp - c.lambda_goal * u, u, np.zeros(len(cands))
+        if not c.use_wm:
+            assert exact is not None
+            return lp - c.lambda_goal * exact - self._stop_cost(cands, exact), exact, failed, failed
         pred = self.world_model.predict(task, state, [p.action for p in cands])
         if c.goal == "wm_head":
             u = np.asarray(pred.goal, dtype=float)
-        elif c.goal == "level0" and results is not None:
-            u = np.array(
-                [
-                    goal_distance(r.next_state.alpha, task.target_alpha, task.creases)
-                    for r in results
-                ]
-            )
+        elif c.goal == "level0" and exact is not None:
+            u = exact
         else:
             u = _predicted_distance(task, pred.next_alpha)
-        if c.horizon == 2 and results is not None:
-            u = np.minimum(u, self._rollout(cands, results))
-        cmax = pred.violation.max(axis=1) if pred.violation.size else np.zeros(len(cands))
+        if c.horizon > 1 and results is not None:
+            if c.rollout == "level0":  # exact trajectories: their best distance, or a failure
+                ahead = [
+                    self._rollout_level0(p.action, r) for p, r in zip(cands, results, strict=True)
+                ]
+                failed = np.array([f for _, f in ahead], dtype=bool)
+                u = np.where(failed, 1.0, [d for d, _ in ahead])
+            else:  # a predicted step can only lower the one-step distance
+                u = np.minimum(u, self._rollout_wm(cands, results))
+        cmax = np.zeros(len(cands))
+        if pred.violation.size:
+            cmax = pred.violation.max(axis=1) * (1.0 - np.asarray(pred.valid, dtype=float))
         j = lp - c.lambda_goal * u + c.lambda_cst * np.log(c.epsilon + 1.0 - cmax)
+        j = j - self._stop_cost(cands, u)
         self._last_violation = pred.violation
-        return j, u, cmax
+        return j, u, cmax, failed
 
-    def _rollout(self, cands: list, results: list) -> np.ndarray:
+    def _stop_cost(self, cands: list, u: np.ndarray) -> np.ndarray:
+        """λ_stop · U_goal for ``stop`` candidates (their distance is final), 0 for others."""
+        is_stop = np.array([p.action.op is Op.STOP for p in cands], dtype=float)
+        return self.config.lambda_stop * is_stop * u
+
+    def _rollout_wm(self, cands: list, results: list) -> np.ndarray:
         """Per candidate, the best predicted goal distance one imagined step further: from
         its exact next state (Level-0's) the proposer proposes ``k_rollout`` actions
         (greedy) and the world model predicts where each leads."""
@@ -227,6 +277,39 @@ class Learn2FoldMPC:
                 best[i] = float(_predicted_distance(task, pred.next_alpha).min())
         return best
 
+    def _rollout_level0(self, action: FoldAction, result: Any) -> tuple[float, bool]:
+        """The exact trajectory after ``action``: up to ``horizon - 1`` more steps, each the
+        most likely of the proposer's greedy ``k_rollout`` that Level-0 accepts. Returns
+        the best goal distance on the way and whether it ends in a predicted failure (a
+        ``stop`` or a dead end short of the target)."""
+        c, task = self.config, self._task
+        assert task is not None
+        state, history = result.next_state, [*self._history, action]
+        d = goal_distance(state.alpha, task.target_alpha, task.creases)
+        if action.op is Op.STOP:
+            return d, d > 0
+        best = d
+        for _ in range(c.horizon - 1):
+            if best == 0:
+                break
+            props = self.proposer.propose(
+                self._prompt, task, state, history, k=c.k_rollout, greedy=True
+            )
+            step = None
+            for p in props:
+                if p.action.op is Op.STOP:  # the proposer would stop here, short of the target
+                    return best, True
+                r = self.sim.step(task.cp, state, p.action)
+                if r.valid:
+                    step = (p.action, r.next_state)
+                    break
+            if step is None:  # no valid proposal: a dead end short of the target
+                return best, True
+            history.append(step[0])
+            state = step[1]
+            best = min(best, goal_distance(state.alpha, task.target_alpha, task.creases))
+        return best, False
+
     def _plan(self, state: FoldState) -> Decision:
         c, task = self.config, self._task
         assert task is not None
@@ -242,24 +325,33 @@ class Learn2FoldMPC:
                 kept, results = [], []
                 for p in cands:
                     r = self.sim.step(task.cp, state, p.action)
-                    if r.valid:
+                    reason = None if r.valid else r.reason.value
+                    if (
+                        reason is None
+                        and c.avoid_cycles
+                        and p.action.op is not Op.STOP
+                        and _state_id(r.next_state) in self._visited
+                    ):
+                        reason = "revisits_state"
+                    if reason is None:
                         kept.append(p)
                         results.append(r)
                     else:
-                        rejected.append({"action": p.action.to_text(), "reason": r.reason.value})
+                        rejected.append({"action": p.action.to_text(), "reason": reason})
                         banned.add(p.action)
                 cands = kept
             row: dict[str, Any] = {"rejected": rejected, "candidates": []}
             trace["attempts"].append(row)
             if not cands:
-                if c.use_wm and rejected:
+                broken = [x["action"] for x in rejected if x["reason"] != "revisits_state"]
+                if c.use_wm and broken:
                     self._ban_violations(
-                        state, [FoldAction.from_text(x["action"]) for x in rejected], banned_edges
+                        state, [FoldAction.from_text(x) for x in broken], banned_edges
                     )
                 row["banned_edges"] = sorted(banned_edges)
                 continue
-            j, u, cmax = self._scores(state, cands, results)
-            for p, jj, uu, cc in zip(cands, j, u, cmax, strict=True):
+            j, u, cmax, failed = self._scores(state, cands, results)
+            for p, jj, uu, cc, ff in zip(cands, j, u, cmax, failed, strict=True):
                 row["candidates"].append(
                     {
                         "action": p.action.to_text(),
@@ -268,21 +360,27 @@ class Learn2FoldMPC:
                         "goal": round(float(uu), 4),
                         "max_violation": round(float(cc), 4),
                         "score": round(float(jj), 4),
+                        **({"predicted_failure": True} if ff else {}),
                     }
                 )
-            k = int(np.argmax(j))
-            if best is None or j[k] > best[0]:
-                best = (float(j[k]), cands[k].action)
-            if j[k] >= c.tau:
+            # the best candidate: one that is not a predicted failure first, then by J
+            k = max(range(len(cands)), key=lambda i: (not failed[i], j[i]))
+            key = (not bool(failed[k]), float(j[k]))
+            if best is None or key > best[0]:
+                best = (key, cands[k].action)
+            if j[k] >= c.tau and not failed[k]:
                 break
-            if c.use_wm:  # best score under τ: constrain the next round
+            banned.update(p.action for p in cands)  # the next round draws new actions
+            if c.use_wm:  # constrain the next round's seed edges too
                 self._ban_from(self._last_violation, banned_edges)
             row["banned_edges"] = sorted(banned_edges)
         if best is None:
             trace["fallback"] = "stop"
             return Decision(FoldAction.make(Op.STOP), trace)
         trace["chosen"] = best[1].to_text()
-        trace["score"] = round(best[0], 4)
+        trace["score"] = round(best[0][1], 4)
+        if not best[0][0]:
+            trace["predicted_failure"] = True
         return Decision(best[1], trace)
 
     def _ban_from(self, violation: np.ndarray, banned_edges: set[int]) -> None:
@@ -303,19 +401,23 @@ def make_planner(
     mode: str = "full",
     *,
     config: MPCConfig | None = None,
+    overrides: Any = (),
     proposer: Any = None,
     world_model: Any = None,
     device: str = "cpu",
 ) -> Learn2FoldMPC:
     """The planner in one of :data:`MODES` on the shipped checkpoints (or the given parts),
-    with ``configs/mpc.yaml``'s constants (or ``config``)."""
+    with ``configs/mpc.yaml``'s constants (or ``config``) and ``overrides`` (``key=value``
+    strings or a mapping, applied to the YAML's)."""
     from dataclasses import replace
 
     from learnkit.config import load_config
 
     if mode not in MODES:
         raise ValueError(f"unknown mode {mode!r}; expected one of {MODES}")
-    base = config or load_config(MPCConfig, DEFAULT_CONFIG if DEFAULT_CONFIG.exists() else None)
+    base = config or load_config(
+        MPCConfig, DEFAULT_CONFIG if DEFAULT_CONFIG.exists() else None, overrides
+    )
     cfg = replace(base, use_level0=mode == "full", use_wm=mode != "lm")
     if proposer is None:
         from .proposer import load_default as load_proposer

@@ -51,7 +51,7 @@ def _planner(mode: str):
     def make(options: dict[str, Any]) -> Agent:
         from ..mpc import make_planner
 
-        return make_planner(mode)
+        return make_planner(mode, overrides=options.get("mpc", ()))
 
     return make
 

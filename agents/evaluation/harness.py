@@ -55,6 +55,7 @@ class EvalConfig:
     split: str
     runs: int = 2
     limit: int | None = None
+    per_category: int | None = None
     workers: int = 1
     backend: str = "process"
     seed: int = 0
@@ -64,8 +65,12 @@ class EvalConfig:
     def __post_init__(self) -> None:
         if self.split not in SPLITS:
             raise ValueError(f"unknown split {self.split!r}; expected one of {SPLITS}")
-        if self.runs < 1 or self.workers < 1 or (self.limit is not None and self.limit < 1):
-            raise ValueError("runs, workers and limit must be at least 1")
+        if (
+            self.runs < 1
+            or self.workers < 1
+            or any(n is not None and n < 1 for n in (self.limit, self.per_category))
+        ):
+            raise ValueError("runs, workers, limit and per_category must be at least 1")
         if self.backend not in ("process", "ray"):
             raise ValueError("backend must be 'process' or 'ray'")
 
@@ -95,6 +100,15 @@ def split_prompts(split: str) -> list[dict[str, str]]:
 def plan_episodes(config: EvalConfig) -> list[tuple[dict[str, str], int]]:
     """(prompt, run) pairs, prompt-major."""
     prompts = split_prompts(config.split)
+    if config.per_category is not None:
+        seen: dict[str, int] = defaultdict(int)
+        kept = []
+        for p in prompts:
+            category = p["instance"].split("/", 1)[0]
+            if seen[category] < config.per_category:
+                seen[category] += 1
+                kept.append(p)
+        prompts = kept
     if config.limit is not None:
         prompts = prompts[: config.limit]
     return [(p, r) for p in prompts for r in range(config.runs)]

@@ -46,6 +46,7 @@ def run_all(
     runs: int,
     limit: int | None,
     workers: int,
+    per_category: int | None = None,
     out_root: str | Path = "runs/eval",
     options: Mapping[str, Any] | None = None,
 ) -> dict[tuple[str, str], dict[str, Any] | str]:
@@ -67,6 +68,7 @@ def run_all(
                 split=split,
                 runs=runs,
                 limit=limit,
+                per_category=per_category,
                 workers=workers,
                 options=dict(options or {}),
             )

@@ -1,16 +1,17 @@
 """``learn2fold eval``: the evaluation harness, and the learned parts on their own.
 
 * ``learn2fold eval --method M --split {val,test_iid,test_ood} [--runs 2] [--limit N]
-  [--workers N] [--backend ray] [--out DIR] [--json]`` runs method M (``--list-methods``)
-  on every prompt of the split, ``--runs`` episodes each (:mod:`agents.evaluation`), and
+  [--per-category N] [--workers N] [--backend ray] [--out DIR] [--json]`` runs method M
+  (``--list-methods``) on every prompt of the split (or the first N of each category:
+  ``--per-category``), ``--runs`` episodes each (:mod:`agents.evaluation`), and
   writes per-episode JSONL and a summary (JSON, CSV, Markdown, plots, state cards) to
   ``--out`` (default ``runs/eval/<method>-<split>``); rerunning with the same ``--out``
   continues a killed run. ``--json`` prints the summary as one object keyed by metric.
   ``--llm-url URL --llm-model NAME`` configure the ``llm`` method (its API key comes from
   the environment variable ``L2F_LLM_API_KEY``, never from the command line).
-* ``learn2fold eval --all [--methods a,b] [--runs 2] [--limit N] [--workers N]`` runs
-  every method on test_iid and test_ood and regenerates the main and ablation tables of
-  ``docs/results.md`` (a method that cannot run here is listed with the reason).
+* ``learn2fold eval --all [--methods a,b] [--runs 2] [--limit N] [--per-category N]
+  [--workers N]`` runs every method on test_iid and test_ood and regenerates the main and
+  ablation tables of ``docs/results.md`` (a method that cannot run here is listed with the reason).
 * ``learn2fold eval {wm,lm} --split S [--checkpoint P] [--limit N] [--json]``: the world
   model on the data engine's transitions of the split, the LM proposer teacher-forced
   along the split's expert programs.
@@ -25,6 +26,7 @@ import argparse
 import json
 import sys
 from importlib import import_module
+from typing import Any
 
 from fold_env.tasks.suite import SPLITS
 
@@ -57,12 +59,24 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--split", choices=EVAL_SPLITS, help="the split whose prompts are run")
     p.add_argument("--runs", type=_positive, default=2, help="episodes per prompt (default 2)")
     p.add_argument("--limit", type=_positive, help="only the first N prompts")
+    p.add_argument(
+        "--per-category",
+        type=_positive,
+        help="only the first N prompts of each category (a stratified subset)",
+    )
     p.add_argument("--workers", type=_positive, default=1, help="processes (default 1)")
     p.add_argument("--backend", choices=["process", "ray"], default="process")
     p.add_argument("--out", help="run folder (default runs/eval/<method>-<split>)")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--list-methods", action="store_true", help="list the methods and exit")
+    p.add_argument(
+        "--mpc",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="methods full, lm_wm, lm: override a constant of configs/mpc.yaml (repeatable)",
+    )
     p.add_argument("--llm-url", help="method llm: an OpenAI-compatible endpoint (…/v1)")
     p.add_argument("--llm-model", help="method llm: the model name (API key: $L2F_LLM_API_KEY)")
     p.add_argument(
@@ -87,9 +101,10 @@ def run_part(args: argparse.Namespace) -> int:
     return int(import_module(EVALUATORS[args.eval_part][0]).eval_main(args))
 
 
-def _method_options(args: argparse.Namespace) -> dict[str, str]:
+def _method_options(args: argparse.Namespace) -> dict[str, Any]:
     """The flags that configure a method (``EvalConfig.options``; only those given)."""
-    return {k: v for k, v in (("llm_url", args.llm_url), ("llm_model", args.llm_model)) if v}
+    given = (("llm_url", args.llm_url), ("llm_model", args.llm_model), ("mpc", args.mpc))
+    return {k: v for k, v in given if v}
 
 
 def run_harness(args: argparse.Namespace) -> int:
@@ -113,6 +128,15 @@ def run_harness(args: argparse.Namespace) -> int:
     except KeyError as exc:
         print(f"learn2fold eval: error: {exc.args[0]}", file=sys.stderr)
         return 2
+    if args.mpc:  # a bad constant fails here, not in every worker
+        from agents.mpc import DEFAULT_CONFIG, MPCConfig
+        from learnkit.config import ConfigError, load_config
+
+        try:
+            load_config(MPCConfig, DEFAULT_CONFIG, args.mpc)
+        except (ConfigError, ValueError) as exc:
+            print(f"learn2fold eval: error: --mpc: {exc}", file=sys.stderr)
+            return 2
     from agents.evaluation.harness import EvalConfig, evaluate
 
     config = EvalConfig(
@@ -120,6 +144,7 @@ def run_harness(args: argparse.Namespace) -> int:
         split=args.split,
         runs=args.runs,
         limit=args.limit,
+        per_category=args.per_category,
         workers=args.workers,
         backend=args.backend,
         options=_method_options(args),
@@ -151,6 +176,14 @@ paper's numbers are quoted as a yardstick only (its data was not released).
 """
 
 
+def _scope(args: argparse.Namespace) -> str:
+    """Which prompts a ``--all`` run covered, in words."""
+    if args.per_category:
+        what = f"the first {args.per_category} prompts of each category of each split"
+        return what + (f", at most {args.limit} per split" if args.limit else "")
+    return f"the first {args.limit} prompts of each split" if args.limit else "every prompt"
+
+
 def _run_all(args: argparse.Namespace) -> int:
     from agents.evaluation.registry import list_methods
     from agents.evaluation.tables import results_sections, run_all, write_marked_section
@@ -163,17 +196,17 @@ def _run_all(args: argparse.Namespace) -> int:
         methods,
         runs=args.runs,
         limit=args.limit,
+        per_category=args.per_category,
         workers=args.workers,
         options=_method_options(args),
     )
     command = (
         f"learn2fold eval --all --runs {args.runs} --workers {args.workers}"
+        + (f" --per-category {args.per_category}" if args.per_category else "")
         + (f" --limit {args.limit}" if args.limit else "")
         + (f" --methods {','.join(methods)}" if args.methods else "")
     )
-    scope = (
-        f"the first {args.limit} prompts of each split" if args.limit else "every prompt"
-    ) + f", {args.runs} runs each"
+    scope = _scope(args) + f", {args.runs} runs each"
     for name, body in results_sections(results).items():
         text = f"`{command}` ({scope}; 95% bootstrap intervals in brackets)\n\n{body}"
         write_marked_section(args.doc, name, text, header=RESULTS_HEADER)

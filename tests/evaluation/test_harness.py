@@ -113,3 +113,23 @@ def test_plan_takes_the_split_s_prompts() -> None:
     assert {instance_split(p["instance"]) for p, _ in plan} == {"test_iid"}
     with pytest.raises(ValueError, match="split"):
         EvalConfig("random", "nope")
+
+
+def test_per_category_takes_the_first_prompts_of_every_category() -> None:
+    from collections import Counter
+
+    from agents.evaluation.harness import split_prompts
+
+    plan = plan_episodes(EvalConfig("random", "val", runs=1, per_category=2))
+    counts = Counter(p["instance"].split("/", 1)[0] for p, _ in plan)
+    assert len(counts) == 25 and set(counts.values()) == {2}
+    # the first two of each category, in release order
+    first: dict[str, list[str]] = {}
+    for p in split_prompts("val"):
+        first.setdefault(p["instance"].split("/", 1)[0], []).append(p["id"])
+    assert [p["id"] for p, _ in plan] == [
+        p["id"] for p in split_prompts("val") if p["id"] in first[p["instance"].split("/")[0]][:2]
+    ]
+    assert len(plan_episodes(EvalConfig("random", "val", runs=1, per_category=2, limit=7))) == 7
+    with pytest.raises(ValueError, match="per_category"):
+        EvalConfig("random", "val", per_category=0)

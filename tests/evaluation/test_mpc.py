@@ -49,10 +49,12 @@ class RandomProposer:
 
 
 class FixedWM:
-    """Predicts "no change" and a violation map that peaks on a few edges."""
+    """Predicts "no change", P(valid) = ``p_valid`` and a violation map (the conditional
+    P(e | invalid)) that peaks on a few edges."""
 
-    def __init__(self, hot: list[int]) -> None:
+    def __init__(self, hot: list[int], p_valid: float = 0.0) -> None:
         self.hot = hot
+        self.p_valid = p_valid
 
     def predict(self, task, state, actions):
         k, e = len(actions), task.cp.n_edges
@@ -63,9 +65,10 @@ class FixedWM:
         class Pred:
             next_alpha: np.ndarray
             violation: np.ndarray
+            valid: np.ndarray
             goal: np.ndarray
 
-        return Pred(np.tile(state.alpha, (k, 1)), viol, np.zeros(k))
+        return Pred(np.tile(state.alpha, (k, 1)), viol, np.full(k, self.p_valid), np.zeros(k))
 
 
 def _task():
@@ -127,14 +130,133 @@ def test_the_score_is_the_paper_s_objective() -> None:
             return [P(a, -2.0, 4)]
 
     cfg = MPCConfig(k=1, lambda_goal=3.0, lambda_cst=0.7, epsilon=0.05, goal="level0")
-    mpc = Learn2FoldMPC(One(), FixedWM([0]), cfg)
+    mpc = Learn2FoldMPC(One(), FixedWM([0], p_valid=0.25), cfg)
     mpc.reset(task, "x", 0)
     d = mpc.act(task.start)
     from fold_env.envs.origami.reward import goal_distance
 
     u = goal_distance(r.next_state.alpha, task.target_alpha, task.creases)
-    want = -2.0 / 4 - 3.0 * u + 0.7 * math.log(0.05 + 1 - 0.9)
+    # ‖ĉ‖∞ = P(invalid) · max_e P(e | invalid) = 0.75 · 0.9
+    want = -2.0 / 4 - 3.0 * u + 0.7 * math.log(0.05 + 1 - 0.75 * 0.9)
     assert d.trace["score"] == pytest.approx(want, abs=1e-4)
     assert d.action == a
     with pytest.raises(ValueError, match="horizon"):
         MPCConfig(horizon=3)
+
+
+def _valid_first_actions(task, n: int) -> list[FoldAction]:
+    sim, out = Level0Sim(), []
+    for e in range(task.cp.n_edges):
+        a = FoldAction.make(Op.VALLEY, e, "left", "all", 180.0, n_edges=task.cp.n_edges)
+        if sim.step(task.cp, task.start, a).valid:
+            out.append(a)
+        if len(out) == n:
+            return out
+    raise AssertionError("not enough valid first folds")
+
+
+def test_stop_short_of_the_target_pays_lambda_stop() -> None:
+    task = _task()
+    (fold,) = _valid_first_actions(task, 1)
+    stop = FoldAction.make(Op.STOP)
+
+    class StopFirst:
+        def propose(self, *args, **kw):
+            return [P(stop, -0.1, 1), P(fold, -2.0, 5)]
+
+    def chosen(lambda_stop: float) -> FoldAction:
+        cfg = MPCConfig(k=2, lambda_goal=1.0, lambda_stop=lambda_stop, goal="level0")
+        mpc = Learn2FoldMPC(StopFirst(), FixedWM([0], p_valid=1.0), cfg)
+        mpc.reset(task, "x", 0)
+        return mpc.act(task.start).action
+
+    assert chosen(0.0) == stop  # the proposer's likelihood alone stops at once
+    assert chosen(5.0) == fold  # stopping at distance d > 0 costs 5 d more
+
+
+def test_an_exact_rollout_that_dead_ends_is_a_predicted_failure() -> None:
+    task = _task()
+    likely, other = _valid_first_actions(task, 2)
+    sim = Level0Sim()
+    after_other = sim.step(task.cp, task.start, other).next_state
+    sink = FoldAction.make(Op.SINK, 0, "left", "all", n_edges=task.cp.n_edges)
+    assert not sim.step(task.cp, sim.step(task.cp, task.start, likely).next_state, sink).valid
+
+    class Branches:
+        """From the start: ``likely`` (more probable) and ``other``; after ``other`` a
+        precrease of the same line (valid), after ``likely`` only an invalid sink."""
+
+        def propose(self, prompt, task_, state, history, **kw):
+            if not history:
+                return [P(likely, -0.1, 5), P(other, -1.0, 5)]
+            if history[-1] == other:
+                again = FoldAction.make(
+                    Op.UNFOLD, other.edge, "left", "all", n_edges=task.cp.n_edges
+                )
+                if sim.step(task.cp, after_other, again).valid:
+                    return [P(again, -0.5, 4)]
+            return [P(sink, -0.5, 4)]
+
+    base = dict(k=2, lambda_goal=0.0, goal="level0", max_resample=0)  # likelihood decides
+    one_step = Learn2FoldMPC(Branches(), FixedWM([0], p_valid=1.0), MPCConfig(**base))
+    one_step.reset(task, "x", 0)
+    assert one_step.act(task.start).action == likely
+    ahead = MPCConfig(**base, horizon=2, rollout="level0")
+    mpc = Learn2FoldMPC(Branches(), FixedWM([0], p_valid=1.0), ahead)
+    mpc.reset(task, "x", 0)
+    d = mpc.act(task.start)
+    marks = {
+        c["action"]: c.get("predicted_failure", False) for c in d.trace["attempts"][0]["candidates"]
+    }
+    assert marks[likely.to_text()] is True
+    assert d.action == other and marks[other.to_text()] is False
+    with pytest.raises(ValueError, match="horizon"):
+        MPCConfig(horizon=3, rollout="wm")
+    MPCConfig(horizon=4, rollout="level0")  # exact trajectories may be longer
+
+
+def test_an_action_back_to_a_visited_state_is_dropped() -> None:
+    task = _task()
+    turn = FoldAction.make(Op.TURN_OVER)
+    (fold,) = _valid_first_actions(task, 1)
+
+    class TurnFirst:
+        def propose(self, *args, **kw):
+            return [P(turn, -0.1, 1), P(fold, -3.0, 5)]
+
+    sim = Level0Sim()
+    for avoid, want in ((True, fold), (False, turn)):
+        cfg = MPCConfig(k=2, lambda_goal=0.0, goal="level0", avoid_cycles=avoid)
+        mpc = Learn2FoldMPC(TurnFirst(), FixedWM([0], p_valid=1.0), cfg)
+        mpc.reset(task, "x", 0)
+        first = mpc.act(task.start)
+        assert first.action == turn  # a new state: the back of the sheet
+        d = mpc.act(sim.step(task.cp, task.start, turn).next_state)
+        assert d.action == want  # turning over again returns to the start
+        if avoid:
+            reasons = {x["action"]: x["reason"] for x in d.trace["attempts"][0]["rejected"]}
+            assert reasons == {turn.to_text(): "revisits_state"}
+
+
+def test_the_shipped_planner_folds_a_val_dog_face() -> None:
+    """End to end on the shipped checkpoints and configs/mpc.yaml: every executed step is
+    valid and the episode ends on the target."""
+    from agents.evaluation.episode import episode_seed, run_episode
+    from agents.evaluation.harness import split_prompts
+    from agents.mpc import make_planner
+
+    prompt = next(
+        p for p in split_prompts("val") if p["id"] == "dog_face/ear=0.28,tilt=5,chin=0.3/flip_y#4"
+    )
+    task = benchmark_task(prompt["instance"])
+    rec = run_episode(
+        make_planner("full"),
+        task,
+        prompt,
+        run=0,
+        seed=episode_seed(prompt["id"], 0),
+        max_steps=len(task.expert_actions) + 8,
+        method="full",
+    )
+    assert all(rec["valid"]) and rec["stopped"]
+    assert rec["success"] and rec["goal_dist"] == 0.0
