@@ -152,6 +152,8 @@ class Learn2FoldMPC:
         self.proposer, self.world_model, self.config = proposer, world_model, config
         self.name = name
         self.sim = sim or Level0Sim()
+        self._steps: dict[tuple[bytes, FoldAction], Any] = {}
+        self._greedy_memo: dict[tuple[bytes, FoldAction | None], list] = {}
         self._task: EnvTask | None = None
         self._prompt = ""
         self._history: list[FoldAction] = []
@@ -162,6 +164,11 @@ class Learn2FoldMPC:
         self._task, self._prompt, self._seed = task, prompt, int(seed)
         self._history = []
         self._visited: set[bytes] = set()
+        # per-episode memos (Level-0 and the greedy proposer are deterministic): the
+        # rollout of the chosen candidate is where the next decision starts, so its
+        # steps and proposals come back
+        self._steps: dict[tuple[bytes, FoldAction], Any] = {}
+        self._greedy_memo: dict[tuple[bytes, FoldAction | None], list] = {}
 
     def act(self, state: FoldState) -> Decision:
         if self._task is None:
@@ -198,6 +205,25 @@ class Learn2FoldMPC:
                 seen.add(p.action)
                 out.append(p)
         return out
+
+    def _step(self, state: FoldState, action: FoldAction) -> Any:
+        """Level-0's answer to ``action`` in ``state`` (memoized for the episode)."""
+        key = (state.key, action)
+        hit = self._steps.get(key)
+        if hit is None:
+            hit = self._steps[key] = self.sim.step(self._task.cp, state, action)
+        return hit
+
+    def _greedy(self, state: FoldState, history: list[FoldAction]) -> list:
+        """The proposer's ``k_rollout`` most likely actions (memoized for the episode: they
+        depend on the state and the last action only)."""
+        key = (state.key, history[-1] if history else None)
+        hit = self._greedy_memo.get(key)
+        if hit is None:
+            hit = self._greedy_memo[key] = self.proposer.propose(
+                self._prompt, self._task, state, history, k=self.config.k_rollout, greedy=True
+            )
+        return hit
 
     def _lm_only(self, state: FoldState) -> Decision:
         props = self.proposer.propose(
@@ -292,14 +318,11 @@ class Learn2FoldMPC:
         for _ in range(c.horizon - 1):
             if best == 0:
                 break
-            props = self.proposer.propose(
-                self._prompt, task, state, history, k=c.k_rollout, greedy=True
-            )
             step = None
-            for p in props:
+            for p in self._greedy(state, history):
                 if p.action.op is Op.STOP:  # the proposer would stop here, short of the target
                     return best, True
-                r = self.sim.step(task.cp, state, p.action)
+                r = self._step(state, p.action)
                 if r.valid:
                     step = (p.action, r.next_state)
                     break
@@ -324,7 +347,7 @@ class Learn2FoldMPC:
             if c.use_level0:
                 kept, results = [], []
                 for p in cands:
-                    r = self.sim.step(task.cp, state, p.action)
+                    r = self._step(state, p.action)
                     reason = None if r.valid else r.reason.value
                     if (
                         reason is None

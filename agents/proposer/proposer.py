@@ -132,9 +132,11 @@ class Proposer:
         """The encoded context of one (prompt, CP, state, previous action), cached."""
         env_task = as_env_task(task)
         prev = action_to_ids(history[-1]) if history else None
-        key = (prompt, id(env_task.cp), id(state), prev)
+        # by the state's content (its canonical key counts the step, which the features
+        # read): the planner's imagined next state and the env's real one share an entry
+        key = (prompt, id(env_task.cp), state.key, prev)
         hit = self._cache.get(key)
-        if hit is not None and hit[0][0] is env_task.cp and hit[0][1] is state:
+        if hit is not None and hit[0] is env_task.cp:
             self._cache.move_to_end(key)
             return hit[1]
         f = step_features(env_task, state, history)
@@ -148,7 +150,7 @@ class Proposer:
         ).to(self.device)
         with torch.inference_mode():
             ctx = self.model.encode(batch)
-        self._cache[key] = ((env_task.cp, state), ctx)
+        self._cache[key] = (env_task.cp, ctx)
         while len(self._cache) > self._cache_size:
             self._cache.popitem(last=False)
         return ctx

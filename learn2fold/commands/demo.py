@@ -74,7 +74,7 @@ def run(args: argparse.Namespace) -> int:
         print(
             f"{k + 1:>3}. {decision.action.to_text():<30} "
             + ("" if score is None else f"score {score:7.3f}  ")
-            + f"{len(cands)} valid candidates, {rejected} rejected by Level-0"
+            + f"{len(cands)} valid candidates, {rejected} rejected"
             + ("" if result.valid else f"  -> {result.reason.value}")
         )
         for c in sorted(cands, key=lambda c: -c["score"])[:3]:

@@ -477,3 +477,20 @@ def test_resume_without_a_stopped_run_is_a_clean_error(tmp_path, capsys):
 
     assert train_main(None, ["progress=false"], str(tmp_path / "nothing"), True) == 2
     assert "nothing to resume" in capsys.readouterr().err
+
+
+def test_the_context_cache_is_keyed_by_the_state_s_content(prop, dog):
+    """An equal state reached again (the planner's imagined next state, then the env's real
+    one) reuses the encoded context; another step count or last action does not."""
+    from fold_env.sim.level0 import Level0Sim
+
+    sim = Level0Sim()
+    a = dog.actions[2]
+    s1 = sim.step(dog.cp, dog.states[2], a).next_state
+    s2 = sim.step(dog.cp, dog.states[2], a).next_state
+    assert s1 is not s2 and s1.key == s2.key
+    hist = list(dog.actions[:3])
+    ctx = prop.encode(PROMPT, dog, s1, hist)
+    assert prop.encode(PROMPT, dog, s2, hist) is ctx
+    assert prop.encode(PROMPT, dog, s2, hist[:2]) is not ctx
+    assert prop.encode(PROMPT, dog, s2.evolve(t=s2.t + 1), hist) is not ctx
