@@ -3,6 +3,14 @@ model, re-sample under negative constraints.
 
 For a state s_t with context C_t (prompt, G*, s_t, the actions so far):
 
+0. **Plan search** (``search_width`` > 0, with Level-0): a beam search on Level-0's exact
+   states for a whole plan that reaches the target — each node's children are the
+   proposer's ``k_rollout`` likeliest actions that Level-0 accepts, ranked by their summed
+   (1/|a|) log π minus λ_goal times the goal distance, the ``search_width`` best kept per
+   depth, within ``search_depth`` steps and ``search_budget`` expanded nodes. A found
+   plan is followed (Level-0 is deterministic, so each step lands where the search said);
+   without one the steps below decide, and the search waits ``search_cooldown`` steps
+   before it tries again.
 1. **Propose** K actions by nucleus sampling from the LM proposer π_θ (one batched call),
    duplicates merged.
 2. **Filter** (``use_level0``): each candidate is stepped by Level-0; rejected ones are
@@ -96,6 +104,10 @@ class MPCConfig:
     k_rollout: int = 4
     goal: str = "level0"
     avoid_cycles: bool = True
+    search_width: int = 0
+    search_depth: int = 32
+    search_budget: int = 120
+    search_cooldown: int = 3
     use_level0: bool = True
     use_wm: bool = True
 
@@ -110,6 +122,8 @@ class MPCConfig:
             raise ValueError("horizon must be ≥ 1, and 1 or 2 with rollout 'wm'")
         if self.k_rollout < 1:
             raise ValueError("k_rollout must be ≥ 1")
+        if min(self.search_width, self.search_depth, self.search_budget, self.search_cooldown) < 0:
+            raise ValueError("search_width, search_depth, search_budget, search_cooldown ≥ 0")
         if self.goal not in ("wm_state", "wm_head", "level0"):
             raise ValueError("goal must be 'wm_state', 'wm_head' or 'level0'")
         if self.epsilon <= 0:
@@ -169,6 +183,8 @@ class Learn2FoldMPC:
         # steps and proposals come back
         self._steps: dict[tuple[bytes, FoldAction], Any] = {}
         self._greedy_memo: dict[tuple[bytes, FoldAction | None], list] = {}
+        self._route: list[tuple[bytes, FoldAction]] = []  # a found plan: (state, action)
+        self._search_after = 0
 
     def act(self, state: FoldState) -> Decision:
         if self._task is None:
@@ -178,7 +194,7 @@ class Learn2FoldMPC:
         if not self.config.use_wm and not self.config.use_level0:
             decision = self._lm_only(state)
         else:
-            decision = self._plan(state)
+            decision = self._follow_route(state) or self._plan(state)
         decision.trace["ms"] = round(1e3 * (time.perf_counter() - t0), 3)
         self._history.append(decision.action)
         return decision
@@ -224,6 +240,86 @@ class Learn2FoldMPC:
                 self._prompt, self._task, state, history, k=self.config.k_rollout, greedy=True
             )
         return hit
+
+    def _follow_route(self, state: FoldState) -> Decision | None:
+        """The next action of a plan that reaches the target from here, searching for one
+        first (``search_width`` > 0 with Level-0); None when there is none."""
+        c = self.config
+        if c.search_width == 0 or not c.use_level0:
+            return None
+        here = _state_id(state)
+        if not (self._route and self._route[0][0] == here):
+            self._route = []
+            if len(self._history) < self._search_after:
+                return None
+            found, nodes = self._search(state)
+            if found is None:
+                self._search_after = len(self._history) + c.search_cooldown
+                return None
+            self._route = found
+            trace = {"search": {"nodes": nodes, "plan": [a.to_text() for _, a in found]}}
+        else:
+            trace = {"search": {"following": len(self._route)}}
+        action = self._route.pop(0)[1]
+        trace["chosen"] = action.to_text()
+        return Decision(action, trace)
+
+    def _search(self, start: FoldState) -> tuple[list | None, int]:
+        """Beam search on Level-0's exact states for a plan that reaches the target: each
+        node's children are the proposer's ``k_rollout`` likeliest actions that Level-0
+        accepts (states already seen are dropped), ranked by the summed (1/|a|) log π
+        minus λ_goal times the goal distance; the ``search_width`` best go on, for at most
+        ``search_depth`` steps and ``search_budget`` expanded nodes. Returns the plan as
+        (state id, action) pairs ending in ``stop``, or None, and the nodes expanded."""
+        c, task = self.config, self._task
+        assert task is not None
+
+        def dist(s: FoldState) -> float:
+            return goal_distance(s.alpha, task.target_alpha, task.creases)
+
+        stop = FoldAction.make(Op.STOP)
+        sid = _state_id(start)
+        if dist(start) == 0:
+            return [(sid, stop)], 0
+        seen = {sid} | self._visited
+        beam = [(0.0, start, list(self._history), [])]
+        nodes = 0
+        for _ in range(c.search_depth):
+            children = []
+            for logp, state, history, path in beam:
+                if nodes >= c.search_budget:
+                    return None, nodes
+                nodes += 1
+                here = _state_id(state)
+                for p in self._greedy(state, history):
+                    if p.action.op is Op.STOP:
+                        continue
+                    r = self._step(state, p.action)
+                    if not r.valid:
+                        continue
+                    nid = _state_id(r.next_state)
+                    if nid in seen:
+                        continue
+                    seen.add(nid)
+                    route = [*path, (here, p.action)]
+                    d = dist(r.next_state)
+                    if d == 0:
+                        return [*route, (nid, stop)], nodes
+                    score = logp + p.logp / max(1, p.n_slots)
+                    children.append(
+                        (
+                            score - c.lambda_goal * d,
+                            score,
+                            r.next_state,
+                            [*history, p.action],
+                            route,
+                        )
+                    )
+            if not children:
+                return None, nodes
+            children.sort(key=lambda x: -x[0])
+            beam = [(sc, st, h, rt) for _, sc, st, h, rt in children[: c.search_width]]
+        return None, nodes
 
     def _lm_only(self, state: FoldState) -> Decision:
         props = self.proposer.propose(

@@ -17,3 +17,7 @@ rollout: level0     # level0: exact states, the proposer's likeliest valid step;
 k_rollout: 4        # greedy proposals per imagined step
 goal: level0        # U_goal from: level0 (exact next state), wm_state, wm_head
 avoid_cycles: true  # drop actions back to a state this episode has been in
+search_width: 4     # beam search on exact states for a plan to the target (0: off)
+search_depth: 32    # steps a plan may take
+search_budget: 120  # nodes a search may expand
+search_cooldown: 3  # after a failed search, decide this many steps by the scored rollouts

@@ -260,3 +260,49 @@ def test_the_shipped_planner_folds_a_val_dog_face() -> None:
     )
     assert all(rec["valid"]) and rec["stopped"]
     assert rec["success"] and rec["goal_dist"] == 0.0
+
+
+def test_the_search_finds_a_plan_to_the_target_and_follows_it() -> None:
+    """A proposer whose likeliest action is always a useless (but valid) turn-over and
+    whose second, on the expert's states, is the expert's next step: the beam search on
+    exact states finds the expert's program (the only way to the target) and the planner
+    then follows it without asking the proposer again."""
+    task = _task()
+    expert = list(task.expert_actions)
+    sim = Level0Sim()
+    states = [task.start]
+    for a in expert[:-1]:
+        states.append(sim.step(task.cp, states[-1], a).next_state)
+
+    class Distracted:
+        def __init__(self) -> None:
+            self.calls = 0
+
+        def propose(self, prompt, task_, state, history, **kw):
+            self.calls += 1
+            k = next((i for i, s in enumerate(states) if s.key == state.key), None)
+            nxt = [P(expert[k], -1.0, 5)] if k is not None else []
+            waste = FoldAction.make(Op.TURN_OVER)
+            return [P(waste, -0.1, 1), *nxt]
+
+    cfg = MPCConfig(k=2, lambda_goal=0.0, goal="level0", search_width=2, search_budget=200)
+    prop = Distracted()
+    mpc = Learn2FoldMPC(prop, FixedWM([0], p_valid=1.0), cfg)
+    mpc.reset(task, "x", 0)
+    first = mpc.act(task.start)
+    plan = first.trace["search"]["plan"]
+    assert plan[-1] == "stop - - - -" and first.action == FoldAction.from_text(plan[0])
+    state, calls = sim.step(task.cp, task.start, first.action).next_state, prop.calls
+    while True:
+        d = mpc.act(state)
+        assert "following" in d.trace["search"]
+        if d.action.op is Op.STOP:
+            break
+        state = sim.step(task.cp, state, d.action).next_state
+    from fold_env.envs.origami.reward import goal_distance
+
+    assert goal_distance(state.alpha, task.target_alpha, task.creases) == 0
+    assert prop.calls == calls  # followed, not searched again
+    off = Learn2FoldMPC(Distracted(), FixedWM([0], p_valid=1.0), MPCConfig(k=2, lambda_goal=0.0))
+    off.reset(task, "x", 0)
+    assert "search" not in off.act(task.start).trace
