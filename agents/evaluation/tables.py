@@ -12,6 +12,7 @@ section between markers, so the page's other sections are left alone.
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -20,7 +21,15 @@ from fold_env.cp.io.atomic import replace_marked_section
 
 from .report import format_metric
 
-__all__ = ["ABLATION_METHODS", "PAPER_ABLATION", "PAPER_MAIN", "results_sections", "run_all"]
+__all__ = [
+    "ABLATION_METHODS",
+    "PAPER_ABLATION",
+    "PAPER_MAIN",
+    "TARGETS",
+    "results_sections",
+    "run_all",
+    "target_lines",
+]
 
 #: The paper's main table (Prec, Rec, F1, Edge-IoU, Cat-SR), learn2fold-method.md.
 PAPER_MAIN = {
@@ -110,6 +119,10 @@ def results_sections(results: Mapping[tuple[str, str], dict[str, Any] | str]) ->
     main += [
         f"| {k} | " + " | ".join(f"{v:.3f}" for v in vals) + " |" for k, vals in PAPER_MAIN.items()
     ]
+    budgets = [line for m in methods for line in _rl_budgets(m)]
+    if budgets:
+        main += ["", "Training budgets of the RL tier policies (their checkpoints' sidecars):", ""]
+        main += budgets
     if notes:
         main += ["", "Methods that did not run here:", "", *notes]
     abl = [
@@ -131,7 +144,81 @@ def results_sections(results: Mapping[tuple[str, str], dict[str, Any] | str]) ->
     ]
     for k, (iid, ood) in PAPER_ABLATION.items():
         abl.append(f"| {k} | " + " | ".join(f"{v:.3f}" for v in (*iid, *ood)) + " |")
-    return {"Main table": "\n".join(main), "Ablation": "\n".join(abl)}
+    sections = {"Main table": "\n".join(main), "Ablation": "\n".join(abl)}
+    targets = target_lines(results)
+    if targets:
+        sections["Targets"] = "\n".join(targets)
+    return sections
+
+
+#: The full system's targets (issue 20): (metric, split, bound, "≥" or "=").
+TARGETS = (
+    ("cat_sr", "test_iid", 0.95, "≥"),
+    ("cat_sr", "test_ood", 0.80, "≥"),
+    ("f1", "test_iid", 0.90, "≥"),
+    ("f1", "test_ood", 0.90, "≥"),
+    ("edge_iou", "test_iid", 0.90, "≥"),
+    ("edge_iou", "test_ood", 0.90, "≥"),
+    ("step_valid", "test_iid", 1.0, "="),
+    ("step_valid", "test_ood", 1.0, "="),
+)
+
+
+def target_lines(results: Mapping[tuple[str, str], dict[str, Any] | str]) -> list[str]:
+    """The full system against its targets, each met or missed, and the ablation order
+    on test_ood (Full > LM + WM > LM in Traj-SR with intervals that do not overlap)."""
+    out = []
+    for metric, split, bound, op in TARGETS:
+        r = results.get(("full", split))
+        if not isinstance(r, dict):
+            continue
+        m = r["overall"][metric]
+        ok = m["value"] >= bound if op == "≥" else abs(m["value"] - bound) < 1e-12
+        out.append(
+            f"- full, {split}, {metric}: {format_metric(m)} against {op} {bound:.2f} — "
+            + ("met" if ok else "**missed**")
+        )
+    chain = [results.get((m, "test_ood")) for m in ("full", "lm_wm", "lm")]
+    if all(isinstance(r, dict) for r in chain):
+        ts = [r["overall"]["traj_sr"] for r in chain]  # type: ignore[index]
+        apart = all(a["ci"][0] > b["ci"][1] for a, b in itertools.pairwise(ts))
+        out.append(
+            "- test_ood Traj-SR, full > lm_wm > lm with intervals apart: "
+            + ", ".join(format_metric(t) for t in ts)
+            + " — "
+            + ("met" if apart else "**missed**")
+        )
+    return out
+
+
+def _rl_budgets(method: str) -> list[str]:
+    """One line per tier policy of an RL method: its timesteps, wall time and own greedy
+    evaluation, as its checkpoint's sidecar records them (nothing for other methods)."""
+    if method not in ("ppo", "maskable_ppo"):
+        return []
+    import json
+
+    from fold_env.tasks.types import TIERS
+
+    from ..rl.agent import find_checkpoint
+
+    out = []
+    for tier in TIERS:
+        try:
+            path = find_checkpoint(method, tier, None)
+        except FileNotFoundError:
+            continue
+        meta = json.loads(path.with_suffix(".json").read_text())
+        b, ev = meta.get("budget", {}), meta.get("eval", {})
+        out.append(
+            f"- `{method}` {tier}: {b.get('timesteps', '?'):,} timesteps, "
+            f"{b.get('wall_s', 0) / 60:.1f} min wall ({b.get('n_envs', '?')} envs, "
+            f"{b.get('threads', '?')} thread, {b.get('machine', '?')}"
+            + (", stopped by its wall-clock limit" if b.get("stopped_by_clock") else "")
+            + f"); its own greedy evaluation on {ev.get('episodes', '?')} {ev.get('instances', '')}"
+            f" episodes: success {ev.get('success', float('nan')):.2f}"
+        )
+    return out
 
 
 def write_marked_section(path: str | Path, name: str, body: str, *, header: str) -> None:

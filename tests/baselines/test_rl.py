@@ -228,3 +228,25 @@ def test_learn2fold_train_rl(tmp_path: Path) -> None:
     )
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert "--algo {ppo,maskable_ppo}" in proc.stdout
+
+
+def test_the_results_page_states_each_tier_policy_s_budget(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from agents.evaluation.tables import _rl_budgets
+
+    monkeypatch.chdir(tmp_path)  # no runs/rl here
+    monkeypatch.setattr(rl_agent, "SHIPPED_DIR", tmp_path)
+    assert _rl_budgets("ppo") == []  # no policy, no line
+    for i, tier in enumerate(("simple", "intermediate")):
+        c = replace(tiny(algo="ppo"), tier=tier)
+        budget = {"timesteps": 1000 * (i + 1), "wall_s": 90.0, "n_envs": 4, "threads": 1}
+        evaluation = {"episodes": 10, "instances": "val", "success": 0.5}
+        save_policy(
+            tmp_path / f"ppo-{tier}.safetensors", build_policy(c), c, budget=budget, eval=evaluation
+        )
+    lines = _rl_budgets("ppo")
+    assert len(lines) == 2
+    assert "simple: 1,000 timesteps, 1.5 min wall" in lines[0] and "success 0.50" in lines[0]
+    assert "intermediate: 2,000 timesteps" in lines[1]
+    assert _rl_budgets("full") == []

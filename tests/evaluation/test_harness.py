@@ -133,3 +133,33 @@ def test_per_category_takes_the_first_prompts_of_every_category() -> None:
     assert len(plan_episodes(EvalConfig("random", "val", runs=1, per_category=2, limit=7))) == 7
     with pytest.raises(ValueError, match="per_category"):
         EvalConfig("random", "val", per_category=0)
+
+
+def test_targets_are_judged_from_the_summaries() -> None:
+    from agents.evaluation.tables import target_lines
+
+    def summary(**vals):
+        base = {"cat_sr": 1.0, "f1": 0.95, "edge_iou": 0.95, "step_valid": 1.0, "traj_sr": 0.9}
+        base.update(vals)
+        over = {}
+        for k, v in base.items():
+            v, lo, hi = v if isinstance(v, tuple) else (v, v, v)
+            over[k] = {"value": v, "ci": [lo, hi], "n": 10}
+        return {"overall": over}
+
+    results = {
+        ("full", "test_iid"): summary(f1=0.8),
+        ("full", "test_ood"): summary(cat_sr=0.7, traj_sr=(0.75, 0.65, 0.85)),
+        ("lm_wm", "test_ood"): summary(traj_sr=(0.5, 0.4, 0.6)),
+        ("lm", "test_ood"): summary(traj_sr=(0.45, 0.35, 0.55)),
+    }
+    lines = target_lines(results)
+    missed = [x for x in lines if "**missed**" in x]
+    assert len(lines) == 9
+    assert any("test_iid, f1" in x for x in missed) and any("test_ood, cat_sr" in x for x in missed)
+    assert "Traj-SR" in missed[-1]  # lm_wm and lm overlap
+    results[("lm", "test_ood")] = summary(traj_sr=(0.2, 0.1, 0.3))
+    assert (
+        "met" in target_lines(results)[-1]
+        and len([x for x in target_lines(results) if "**missed**" in x]) == 2
+    )
