@@ -221,3 +221,32 @@ def test_commands_are_imported_on_use() -> None:
     assert len(cli.COMMANDS) == 12 and cli.COMMANDS[2].__name__.endswith(".check")
     help_text = cli.build_parser().format_help()
     assert all(name in help_text for name in ("check", "render-cp", "eval", "tasks"))
+
+
+def test_solve_folds_a_crease_pattern_drawn_by_others_and_the_program_replays(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Origami Simulator's square base (a CP nobody wrote a program for): the full agent
+    reaches its flat-folded form with valid steps only, and ``learn2fold fold`` replays
+    the program it wrote to the same folded state."""
+    cp = FIXTURES / "origami-simulator" / "squareBase.svg"
+    program, solved, episode = tmp_path / "p.json", tmp_path / "s.fold", tmp_path / "e.fold"
+    argv = ["solve", str(cp), "--json", "--program", str(program), "--out", str(solved)]
+    assert main(argv) == 0
+    report = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert report["success"] and report["goal_dist"] == 0 and report["step_valid"] == 1.0
+    steps = json.loads(program.read_text())
+    assert len(steps) == report["steps"] >= 1
+    assert main(["fold", str(cp), "--program", str(program), "--out", str(episode)]) == 0
+    replay, original = json.loads(episode.read_text()), json.loads(solved.read_text())
+    assert len(replay["file_frames"]) == len(steps) + 1  # the start and one per step
+    assert replay["file_frames"][-1] == original["file_frames"][-1]
+
+
+def test_demo_folds_its_test_ood_crane(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """The main job: the default demo's crane (a structure no training instance has)
+    reaches the target, and the episode and state cards are written."""
+    assert main(["demo", "--out", str(tmp_path), "--no-gif"]) == 0
+    out = capsys.readouterr().out
+    assert "crane/" in out.splitlines()[0] and "reached the target" in out
+    assert (tmp_path / "demo.fold").exists() and (tmp_path / "demo_cards.png").exists()

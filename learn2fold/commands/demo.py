@@ -67,6 +67,16 @@ def run(args: argparse.Namespace) -> int:
     print(f"task {iid} ({task.tier})\nprompt: {prompt}")
 
     def show(k, decision, result):
+        search = decision.trace.get("search")
+        if search is not None:  # a step of a plan the beam search found
+            what = (
+                f"plan found: {len(search['plan']) - 1} folds to the target "
+                f"({search['nodes']} nodes searched)"
+                if "plan" in search
+                else "following the plan"
+            )
+            print(f"{k + 1:>3}. {decision.action.to_text():<30} {what}")
+            return
         attempts = decision.trace.get("attempts", [])
         cands = [c for a in attempts for c in a["candidates"]]
         rejected = sum(len(a["rejected"]) for a in attempts)
