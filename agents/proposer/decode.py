@@ -161,6 +161,7 @@ def sample_ids(
     slogp = torch.zeros(k, device=dev)
     e_max = _e_max(ctx)
     weighted = suffix is not None or edge_mass is not None
+    dead = torch.zeros(k, dtype=torch.bool, device=dev)
     for j in range(5):
         if j == 0:
             gram = op_mask(ctx.n_edges, e_max)
@@ -175,6 +176,9 @@ def sample_ids(
         if be is not None and j <= 1:
             masked = constrained_logits(j, raw, tokens, rows, be)
         w = torch.softmax(masked if temperature == 1 else masked / temperature, -1)
+        # a row whose every token is masked (NEG is finite) softmaxes to uniform: zero the
+        # masked tokens explicitly (elsewhere their weight is exactly 0 already)
+        w = w * (masked > NEG / 2)
         if weighted:
             allowed = torch.ones_like(w)
             if j == 0 and edge_mass is not None:
@@ -193,12 +197,21 @@ def sample_ids(
             w = w / total.clamp(min=1e-30)
         elif j == 0 and not bool(gram.any()):  # banned edges left no op at all
             return tokens.new_zeros(0, 5), logp[:0], slogp[:0]
+        # a row can reach a prefix none of whose continuations is allowed (its allowed
+        # share was above _MIN_ALLOWED, every child's below): that sample is dropped
+        stuck = ~(w.sum(1) > 0)
+        if bool(stuck.any()):
+            dead |= stuck
+            w = torch.where(stuck[:, None], gram.float(), w)  # any token: the row is dropped
         if top_p < 1:
             w = _nucleus(w, top_p)
         x = torch.multinomial(w, 1, generator=generator)
         logp = logp + lp.gather(1, x)[:, 0]
         slogp = slogp + torch.log(w.gather(1, x)[:, 0])
         tokens = torch.cat([tokens, x], 1)
+    if bool(dead.any()):
+        keep = ~dead
+        return tokens[keep], logp[keep], slogp[keep]
     return tokens, logp, slogp
 
 

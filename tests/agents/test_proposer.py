@@ -235,6 +235,32 @@ def test_banned_actions_and_edges_are_never_sampled_and_renormalized_exactly(pro
     assert [p.action for p in greedy] == best
 
 
+def test_heavy_bans_at_high_temperature_never_crash_nor_leak():
+    """Random logits that disagree between calls (the ban masses come from one model pass,
+    the samples from others), most actions banned, temperatures up to the rollback
+    agent's 2.0: sampling never raises, never returns a banned action or edge, and every
+    action it returns parses (a sample that reaches a prefix with nothing allowed below it
+    is dropped, not drawn from a masked row)."""
+    for seed in range(40):
+        rng = np.random.default_rng(seed)
+        n_edges = 1 + seed % 6
+        every = all_action_ids(n_edges)
+        keep = rng.random(len(every)) < 0.15
+        banned = [a for a, k in zip(every, keep, strict=True) if not k]
+        ban_e = torch.zeros(1, n_edges + 2, dtype=torch.bool)
+        ban_e[0, rng.choice(n_edges, size=rng.integers(0, n_edges), replace=False)] = True
+        model = _StubModel(seed, [0.1, 3.0, 30.0][seed % 3])
+        ctx = _stub_context(n_edges, n_edges + 2)
+        ids, logp, _ = sample_ids(
+            model, ctx, 32, temperature=[1.0, 1.6, 2.0][seed % 3], banned_edges=ban_e, banned=banned
+        )
+        assert torch.isfinite(logp).all()
+        for row in ids.tolist():
+            a = ids_to_action(row, n_edges=n_edges)
+            assert tuple(row) not in set(banned)
+            assert a.edge is None or not bool(ban_e[0, a.edge])
+
+
 def test_everything_banned_gives_no_proposal(dog):
     prop = tiny_proposer()
     every_edge = list(range(dog.cp.n_edges))
