@@ -6,8 +6,10 @@
 planner with ``horizon=1``, no exact rollout, for comparison) folds a few val cranes
 (about 70 faces at the end) in its own episodes; every decision's ``act()`` time (the
 proposer's sampling, the Level-0 filter, the rollouts, the world model's scoring, any
-re-sampling) is the planner's own trace entry. Median and p95 over the decisions, after
-one warm-up episode. Target (issue 20): median ≤ 25 ms on the 2-core CPU machine.
+re-sampling, the plan search) is the planner's own trace entry. Median, mean, p95 and
+maximum over the decisions, after one warm-up episode; beside the shipped planner the same
+planner without the plan search, and the paper's one-step planner (no search, horizon 1).
+Target (issue 20): median ≤ 25 ms on the 2-core CPU machine.
 
 **Episodes.** For each harness run folder given with ``--runs`` (e.g.
 ``runs/eval/full-test_ood``), the mean seconds per episode (each episode's own wall
@@ -31,7 +33,11 @@ import numpy as np
 from benchmarks.report import write_section
 
 #: The planner settings measured: name → configs/mpc.yaml overrides.
-SETTINGS = {"shipped (configs/mpc.yaml)": (), "horizon 1 (no rollout)": ("horizon=1",)}
+SETTINGS = {
+    "shipped (configs/mpc.yaml)": (),
+    "no plan search": ("search_width=0",),
+    "one step (no search, horizon 1)": ("search_width=0", "horizon=1"),
+}
 FULL_EPISODES = 3840 * 2
 
 
@@ -65,9 +71,10 @@ def latency_rows(instances: int) -> list[str]:
         t = np.array(times)
         med, p95 = float(np.median(t)), float(np.percentile(t, 95))
         rows.append(
-            f"| {name} | {len(t)} | {int(np.median(faces))} | {med:.1f} | {p95:.1f} | "
-            f"{rounds / len(t):.2f} | {rejected / len(t):.2f} | {solved} / {len(ids)} | "
-            f"median ≤ 25 ms ({'met' if med <= 25 else 'missed'}) |"
+            f"| {name} | {len(t)} | {int(np.median(faces))} | {med:.1f} | {t.mean():.1f} | "
+            f"{p95:.1f} | {t.max():.0f} | {rounds / len(t):.2f} | {rejected / len(t):.2f} | "
+            f"{solved} / {len(ids)} | median ≤ 25 ms: {'met' if med <= 25 else 'missed'} "
+            f"(the mean: {'met' if t.mean() <= 25 else 'missed'}) |"
         )
     return rows
 
@@ -89,25 +96,30 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--instances", type=int, default=3, help="val cranes to fold")
     ap.add_argument("--runs", nargs="*", default=[], help="harness run folders to summarize")
+    ap.add_argument("--runs-note", default="", help="how the --runs folders were made (written)")
     ap.add_argument("--write", action="store_true")
     args = ap.parse_args()
 
     load0 = os.getloadavg()
     body = (
-        "| planner | decisions | faces (median) | median ms | p95 ms | rounds per decision | "
-        "rejections per decision | cranes folded | target |\n"
-        "|---|---|---|---|---|---|---|---|---|\n" + "\n".join(latency_rows(args.instances))
+        "| planner | decisions | faces (median) | median ms | mean ms | p95 ms | max ms | "
+        "rounds per decision | rejections per decision | cranes folded | target |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|\n" + "\n".join(latency_rows(args.instances))
     )
     if args.runs:
         body += (
             "\n\nSeconds per episode in harness runs (each episode's own wall time in its "
             "worker), and the whole benchmark (3,840 prompts × 2 runs, `--workers 2`) "
             "projected at that rate:\n\n"
-            "| run | episodes | mean s | median s | max s | projected minutes | target |\n"
+            + (args.runs_note.strip() + "\n\n" if args.runs_note else "")
+            + "| run | episodes | mean s | median s | max s | projected minutes | target |\n"
             "|---|---|---|---|---|---|---|\n" + "\n".join(episode_rows(args.runs))
         )
     load1 = os.getloadavg()
     notes = (
+        "With the plan search, the decision that finds a plan pays for the whole episode "
+        "and the decisions that follow it cost a lookup, so the median says little: the "
+        "mean is the cost per decision that an episode pays. "
         f"The full planner folding {args.instances} val cranes, one torch thread. Load "
         f"average (1/5/15 min) before: {load0[0]:.1f}/{load0[1]:.1f}/{load0[2]:.1f}, after: "
         f"{load1[0]:.1f}/{load1[1]:.1f}/{load1[2]:.1f} (other jobs on the 2 cores inflate "
