@@ -10,7 +10,11 @@ For a state s_t with context C_t (prompt, G*, s_t, the actions so far):
    depth, within ``search_depth`` steps and ``search_budget`` expanded nodes. A found
    plan is followed (Level-0 is deterministic, so each step lands where the search said);
    without one the steps below decide, and the search waits ``search_cooldown`` steps
-   before it tries again.
+   before it tries again. With ``search_line_folds`` the children also include every
+   valley and mountain fold (either side, scope all or flap) seeded on a crease whose
+   angle misses the target's, scored by the proposer: for a CP unlike any the proposer
+   was trained on (``learn2fold solve`` on a user's file), whose right moves are often
+   not among its likeliest.
 1. **Propose** K actions by nucleus sampling from the LM proposer π_θ (one batched call),
    duplicates merged.
 2. **Filter** (``use_level0``): each candidate is stepped by Level-0; rejected ones are
@@ -108,6 +112,7 @@ class MPCConfig:
     search_depth: int = 32
     search_budget: int = 120
     search_cooldown: int = 3
+    search_line_folds: bool = False
     use_level0: bool = True
     use_wm: bool = True
 
@@ -130,6 +135,15 @@ class MPCConfig:
             raise ValueError("epsilon must be > 0")
         if self.lambda_stop < 0 or self.resample_temperature < 0 or self.temperature <= 0:
             raise ValueError("lambda_stop and resample_temperature must be ≥ 0, temperature > 0")
+
+
+@dataclass(frozen=True)
+class _Scored:
+    """An action the planner made up (not a proposer sample) with its log π and |a|."""
+
+    action: FoldAction
+    logp: float
+    n_slots: int
 
 
 def _state_id(state: FoldState) -> bytes:
@@ -167,7 +181,7 @@ class Learn2FoldMPC:
         self.name = name
         self.sim = sim or Level0Sim()
         self._steps: dict[tuple[bytes, FoldAction], Any] = {}
-        self._greedy_memo: dict[tuple[bytes, FoldAction | None], list] = {}
+        self._greedy_memo: dict[tuple, list] = {}
         self._task: EnvTask | None = None
         self._prompt = ""
         self._history: list[FoldAction] = []
@@ -182,7 +196,7 @@ class Learn2FoldMPC:
         # rollout of the chosen candidate is where the next decision starts, so its
         # steps and proposals come back
         self._steps: dict[tuple[bytes, FoldAction], Any] = {}
-        self._greedy_memo: dict[tuple[bytes, FoldAction | None], list] = {}
+        self._greedy_memo: dict[tuple, list] = {}
         self._route: list[tuple[bytes, FoldAction]] = []  # a found plan: (state, action)
         self._search_after = 0
 
@@ -241,6 +255,35 @@ class Learn2FoldMPC:
             )
         return hit
 
+    def _line_folds(self, state: FoldState, history: list[FoldAction], have: list) -> list:
+        """Valley and mountain folds (both sides, scope all or flap) seeded on each crease
+        whose angle misses the target's, not already in ``have``, with the proposer's
+        log-likelihoods, likeliest first (memoized for the episode)."""
+        key = (state.key, history[-1] if history else None, "line folds")
+        hit = self._greedy_memo.get(key)
+        if hit is not None:
+            return hit
+        task = self._task
+        assert task is not None
+        off = np.abs(np.asarray(state.alpha) - task.target_alpha) > ANGLE_TOL
+        taken = {p.action for p in have}
+        actions = [
+            a
+            for e in np.flatnonzero(task.creases & off)
+            for op in (Op.VALLEY, Op.MOUNTAIN)
+            for side in ("left", "right")
+            for scope in ("all", "flap")
+            if (a := FoldAction.make(op, int(e), side, scope, 180.0, n_edges=task.cp.n_edges))
+            not in taken
+        ]
+        out: list = []
+        if actions:
+            logp = np.asarray(self.proposer.score(self._prompt, task, state, actions, history))
+            order = np.argsort(-logp, kind="stable")
+            out = [_Scored(actions[i], float(logp[i]), 5) for i in order]  # 5 slots used
+        self._greedy_memo[key] = out
+        return out
+
     def _follow_route(self, state: FoldState) -> Decision | None:
         """The next action of a plan that reaches the target from here, searching for one
         first (``search_width`` > 0 with Level-0); None when there is none."""
@@ -291,7 +334,10 @@ class Learn2FoldMPC:
                     return None, nodes
                 nodes += 1
                 here = _state_id(state)
-                for p in self._greedy(state, history):
+                options = self._greedy(state, history)
+                if c.search_line_folds:
+                    options = [*options, *self._line_folds(state, history, options)]
+                for p in options:
                     if p.action.op is Op.STOP:
                         continue
                     r = self._step(state, p.action)

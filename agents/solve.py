@@ -27,10 +27,14 @@ from fold_env.sim.actions import Op
 
 from .evaluation.episode import Rollout, rollout
 
-__all__ = ["SolveReport", "solve", "user_task", "write_outputs"]
+__all__ = ["USER_CP_PLANNER", "SolveReport", "solve", "user_task", "write_outputs"]
 
 #: Proposed actions allowed for a task with no reference program (a user's CP).
 DEFAULT_MAX_STEPS = 48
+#: The planner's settings for a task with no reference program: a CP unlike OrigamiCode's,
+#: whose right moves are often not among the proposer's likeliest, so the plan search also
+#: tries the line folds along the creases still off target, with a larger budget.
+USER_CP_PLANNER = ("search_line_folds=true", "search_budget=300")
 _UNCAPPED = SpaceSpec(n_max=1 << 20, e_max=1 << 20)
 
 
@@ -86,11 +90,13 @@ def solve(
     max_steps: int | None = None,
     on_step: Any = None,
 ) -> SolveReport:
-    """Fold ``task`` with ``agent`` (default: the full planner); see the module docstring."""
+    """Fold ``task`` with ``agent`` (default: the full planner, with
+    :data:`USER_CP_PLANNER` for a task that has no reference program); see the module
+    docstring."""
     if agent is None:
         from .mpc import make_planner
 
-        agent = make_planner("full")
+        agent = make_planner("full", overrides=() if task.expert_actions else USER_CP_PLANNER)
     if max_steps is None:
         n = len(task.expert_actions or ())
         max_steps = n + 8 if n else DEFAULT_MAX_STEPS

@@ -21,3 +21,5 @@ search_width: 4     # beam search on exact states for a plan to the target (0: o
 search_depth: 32    # steps a plan may take
 search_budget: 120  # nodes a search may expand
 search_cooldown: 3  # after a failed search, decide this many steps by the scored rollouts
+search_line_folds: false  # also search every valley/mountain fold on a crease still off target
+                          # (learn2fold solve turns it on for a user's CP: agents/solve.py)

@@ -223,13 +223,17 @@ def test_commands_are_imported_on_use() -> None:
     assert all(name in help_text for name in ("check", "render-cp", "eval", "tasks"))
 
 
+@pytest.mark.parametrize(
+    "name", ["origami-simulator/squareBase.svg", "flat-folder/002_traditional_Kabuto.fold"]
+)
 def test_solve_folds_a_crease_pattern_drawn_by_others_and_the_program_replays(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], name: str
 ) -> None:
-    """Origami Simulator's square base (a CP nobody wrote a program for): the full agent
-    reaches its flat-folded form with valid steps only, and ``learn2fold fold`` replays
-    the program it wrote to the same folded state."""
-    cp = FIXTURES / "origami-simulator" / "squareBase.svg"
+    """Origami Simulator's square base and Flat-Folder's traditional kabuto (CPs nobody
+    wrote a program for, drawn unlike OrigamiCode's): the full agent reaches the
+    flat-folded form with valid steps only, and ``learn2fold fold`` replays the program
+    it wrote to the same folded state."""
+    cp = FIXTURES / name
     program, solved, episode = tmp_path / "p.json", tmp_path / "s.fold", tmp_path / "e.fold"
     argv = ["solve", str(cp), "--json", "--program", str(program), "--out", str(solved)]
     assert main(argv) == 0

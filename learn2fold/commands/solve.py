@@ -50,8 +50,14 @@ def run(args: argparse.Namespace) -> int:
     def show(k, decision, result):  # one line per proposed step
         if not args.json:
             verdict = "ok" if result.valid else result.reason.value
-            score = decision.trace.get("score")
+            score, search = decision.trace.get("score"), decision.trace.get("search")
             extra = "" if score is None else f"  score {score:.3f}"
+            if search is not None:
+                extra = (
+                    f"  plan found ({search['nodes']} nodes searched)"
+                    if "plan" in search
+                    else "  (plan)"
+                )
             print(f"{k + 1:>3}. {decision.action.to_text():<32} {verdict}{extra}")
 
     report = solve(task, prompt=args.prompt, seed=args.seed, max_steps=args.max_steps, on_step=show)

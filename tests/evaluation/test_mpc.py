@@ -306,3 +306,36 @@ def test_the_search_finds_a_plan_to_the_target_and_follows_it() -> None:
     off = Learn2FoldMPC(Distracted(), FixedWM([0], p_valid=1.0), MPCConfig(k=2, lambda_goal=0.0))
     off.reset(task, "x", 0)
     assert "search" not in off.act(task.start).trace
+
+
+def test_line_folds_let_the_search_reach_what_the_proposer_never_proposes() -> None:
+    """A user's CP (one diagonal valley) and a proposer that only ever turns the paper
+    over: the plain search finds no plan; with ``search_line_folds`` it folds the
+    diagonal (scored by the proposer's ``score``) and stops on the target."""
+    from conftest import FIXTURES
+
+    from agents.solve import user_task
+
+    task = user_task(FIXTURES / "fold" / "diagonal-cp.fold")
+
+    class TurnsOnly:
+        def propose(self, *args, **kw):
+            return [P(FoldAction.make(Op.TURN_OVER), -0.1, 1)]
+
+        def score(self, prompt, task_, state, actions, history=None):
+            return np.full(len(actions), -2.0)
+
+    def first(line_folds: bool):
+        cfg = MPCConfig(k=1, goal="level0", search_width=2, search_line_folds=line_folds)
+        mpc = Learn2FoldMPC(TurnsOnly(), FixedWM([0], p_valid=1.0), cfg)
+        mpc.reset(task, "x", 0)
+        return mpc.act(task.start)
+
+    assert "search" not in first(False).trace  # no plan: the scored decision ran
+    d = first(True)
+    plan = d.trace["search"]["plan"]
+    assert plan[-1] == "stop - - - -" and d.action.op in (Op.VALLEY, Op.MOUNTAIN)
+    r = Level0Sim().step(task.cp, task.start, d.action)
+    from fold_env.envs.origami.reward import goal_distance
+
+    assert r.valid and goal_distance(r.next_state.alpha, task.target_alpha, task.creases) == 0
