@@ -312,11 +312,11 @@ def test_line_folds_let_the_search_reach_what_the_proposer_never_proposes() -> N
     """A user's CP (one diagonal valley) and a proposer that only ever turns the paper
     over: the plain search finds no plan; with ``search_line_folds`` it folds the
     diagonal (scored by the proposer's ``score``) and stops on the target."""
-    from conftest import FIXTURES
+    from pathlib import Path
 
     from agents.solve import user_task
 
-    task = user_task(FIXTURES / "fold" / "diagonal-cp.fold")
+    task = user_task(Path(__file__).resolve().parents[1] / "fixtures" / "fold" / "diagonal-cp.fold")
 
     class TurnsOnly:
         def propose(self, *args, **kw):
