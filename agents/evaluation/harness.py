@@ -42,7 +42,14 @@ from fold_env.tasks.suite import SPLITS, instance_split
 from .episode import episode_seed, run_episode
 from .registry import get_method
 
-__all__ = ["EvalConfig", "benchmark_task", "evaluate", "plan_episodes", "read_episodes"]
+__all__ = [
+    "EvalConfig",
+    "RunFolderError",
+    "benchmark_task",
+    "evaluate",
+    "plan_episodes",
+    "read_episodes",
+]
 
 #: Episodes end after the expert program's length plus this many more proposed actions.
 EXTRA_STEPS = 8
@@ -199,6 +206,33 @@ def _execute(config: EvalConfig, chunks: list[list]) -> Iterator[list[dict[str, 
             yield fut.result()
 
 
+#: The settings an episode's record depends on: a folder's episodes are reused only under
+#: the same ones (``runs``, ``limit``, ``per_category``, ``workers`` and ``backend`` only
+#: choose or schedule episodes).
+_EPISODE_SETTINGS = ("method", "split", "seed", "extra_steps", "options")
+
+
+class RunFolderError(ValueError):
+    """The output folder holds episodes of a run with other settings."""
+
+
+def _check_same_settings(path: Path, config: EvalConfig) -> None:
+    if not path.exists():
+        return
+    try:
+        old = json.loads(path.read_text())
+    except (OSError, json.JSONDecodeError):
+        return  # no readable settings: nothing to compare (the episodes say their method)
+    new = json.loads(json.dumps(asdict(config)))  # tuples as lists, like the stored file
+    diff = [k for k in _EPISODE_SETTINGS if old.get(k) != new.get(k)]
+    if diff:
+        raise RunFolderError(
+            f"{path.parent} holds a run with other {', '.join(diff)} "
+            f"({', '.join(f'{k}={old.get(k)!r}' for k in diff)}); its episodes would be mixed "
+            "with this run's: give another output folder"
+        )
+
+
 def evaluate(
     config: EvalConfig,
     out_dir: str | Path,
@@ -210,6 +244,7 @@ def evaluate(
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
+    _check_same_settings(out / "config.json", config)
     (out / "config.json").write_text(json.dumps(asdict(config), indent=2, sort_keys=True))
     log = out / "episodes.jsonl"
     plan = plan_episodes(config)

@@ -137,7 +137,7 @@ def run_harness(args: argparse.Namespace) -> int:
         except (ConfigError, ValueError) as exc:
             print(f"learn2fold eval: error: --mpc: {exc}", file=sys.stderr)
             return 2
-    from agents.evaluation.harness import EvalConfig, evaluate
+    from agents.evaluation.harness import EvalConfig, RunFolderError, evaluate
 
     config = EvalConfig(
         method=args.method,
@@ -157,7 +157,11 @@ def run_harness(args: argparse.Namespace) -> int:
         def progress(it):  # chunks of one instance's episodes
             return tqdm(it, unit="inst", file=sys.stderr, desc=f"{args.method}/{args.split}")
 
-    summary = evaluate(config, out, progress=progress)
+    try:
+        summary = evaluate(config, out, progress=progress)
+    except RunFolderError as exc:
+        print(f"learn2fold eval: error: {exc}", file=sys.stderr)
+        return 2
     if args.json:
         print(json.dumps({**summary["overall"], "meta": summary["meta"]}, indent=2))
     else:

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from agents.evaluation.harness import EvalConfig, evaluate, plan_episodes
+from agents.evaluation.harness import EvalConfig, evaluate, plan_episodes, read_episodes
 from agents.evaluation.metrics import action_tokens, episode_metrics, summarize
 from fold_env.sim.actions import FoldAction
 
@@ -163,3 +163,17 @@ def test_targets_are_judged_from_the_summaries() -> None:
         "met" in target_lines(results)[-1]
         and len([x for x in target_lines(results) if "**missed**" in x]) == 2
     )
+
+
+def test_a_run_folder_of_other_settings_is_refused(tmp_path: Path) -> None:
+    """Resuming reuses a folder's episodes, so a run with other settings (here another
+    planner constant) must not write into it: its episodes would be mixed."""
+    from agents.evaluation.harness import RunFolderError
+
+    evaluate(EvalConfig("expert", "val", runs=1, limit=1), tmp_path)
+    evaluate(EvalConfig("expert", "val", runs=2, limit=2), tmp_path)  # more of the same: fine
+    with pytest.raises(RunFolderError, match="options"):
+        evaluate(EvalConfig("expert", "val", runs=1, limit=1, options={"mpc": ["k=4"]}), tmp_path)
+    with pytest.raises(RunFolderError, match="seed"):
+        evaluate(EvalConfig("expert", "val", runs=1, limit=1, seed=3), tmp_path)
+    assert len(read_episodes(tmp_path / "episodes.jsonl")) == 4  # nothing written by either
