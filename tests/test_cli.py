@@ -254,3 +254,10 @@ def test_demo_folds_its_test_ood_crane(tmp_path: Path, capsys: pytest.CaptureFix
     out = capsys.readouterr().out
     assert "crane/" in out.splitlines()[0] and "reached the target" in out
     assert (tmp_path / "demo.fold").exists() and (tmp_path / "demo_cards.png").exists()
+
+
+def test_solve_refuses_an_unknown_planner_constant(capsys: pytest.CaptureFixture[str]) -> None:
+    cp = FIXTURES / "fold" / "diagonal-cp.fold"
+    assert main(["solve", str(cp), "--mpc", "no_such_constant=1"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "no_such_constant" in err[0]

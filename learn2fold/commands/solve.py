@@ -1,4 +1,4 @@
-"""``learn2fold solve FILE [--json] [--out E.fold] [--gif E.gif] [--program P.json]``.
+"""``learn2fold solve FILE [--json] [--out E.fold] [--gif E.gif] [--program P.json] [--mpc K=V]``.
 
 Crease pattern in, verified folding instructions out: the full Learn2Fold agent (the
 shipped proposer and world model, every step checked by Level-0) folds your flat-foldable
@@ -6,7 +6,9 @@ crease pattern into its own M/V assignment, folded flat. Prints each step and th
 ``--json`` prints one object with ``success``, ``steps``, ``goal_dist``, ``step_valid``
 and ``seconds``. ``--program`` writes the token program, which ``learn2fold fold FILE
 --program P.json`` replays; ``--out`` the multi-frame FOLD episode; ``--gif`` the 3-D
-folding animated. Exit 0 when the target is reached, 1 when not, 2 on bad input.
+folding animated. ``--mpc KEY=VALUE`` changes a planner constant (a larger
+``search_budget`` searches longer). Exit 0 when the target is reached, 1 when not, 2 on
+bad input.
 """
 
 from __future__ import annotations
@@ -31,6 +33,14 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--gif", metavar="E.gif", help="write the 3-D folding as an animated GIF")
     p.add_argument("--program", metavar="P.json", help="write the token program (JSON)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument(
+        "--mpc",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a planner constant (configs/mpc.yaml, after solve's own: line folds "
+        "on, search_budget=300), e.g. --mpc search_budget=1000; repeatable",
+    )
     p.set_defaults(run=run)
 
 
@@ -38,8 +48,17 @@ def run(args: argparse.Namespace) -> int:
     if args.max_steps is not None and args.max_steps < 1:
         print("learn2fold solve: error: --max-steps must be at least 1", file=sys.stderr)
         return 2
-    from agents.solve import solve, user_task, write_outputs
+    from agents.mpc import DEFAULT_CONFIG, MPCConfig, make_planner
+    from agents.solve import USER_CP_PLANNER, solve, user_task, write_outputs
     from fold_env.envs.origami.generator import TaskSelectionError
+    from learnkit.config import ConfigError, load_config
+
+    overrides = [*USER_CP_PLANNER, *args.mpc]
+    try:
+        load_config(MPCConfig, DEFAULT_CONFIG, overrides)
+    except (ConfigError, ValueError) as exc:
+        print(f"learn2fold solve: error: --mpc: {exc}", file=sys.stderr)
+        return 2
 
     try:
         task = user_task(args.file)
@@ -60,7 +79,15 @@ def run(args: argparse.Namespace) -> int:
                 )
             print(f"{k + 1:>3}. {decision.action.to_text():<32} {verdict}{extra}")
 
-    report = solve(task, prompt=args.prompt, seed=args.seed, max_steps=args.max_steps, on_step=show)
+    agent = make_planner("full", overrides=overrides)
+    report = solve(
+        task,
+        prompt=args.prompt,
+        agent=agent,
+        seed=args.seed,
+        max_steps=args.max_steps,
+        on_step=show,
+    )
     write_outputs(report, fold=args.out, program=args.program, gif=args.gif)
     s = report.summary()
     if args.json:
