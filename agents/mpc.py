@@ -180,17 +180,14 @@ class Learn2FoldMPC:
         self.proposer, self.world_model, self.config = proposer, world_model, config
         self.name = name
         self.sim = sim or Level0Sim()
-        self._steps: dict[tuple[bytes, FoldAction], Any] = {}
-        self._greedy_memo: dict[tuple, list] = {}
         self._task: EnvTask | None = None
         self._prompt = ""
-        self._history: list[FoldAction] = []
         self._seed = 0
+        self._new_episode()
 
-    # ------------------------------------------------------------------ Agent
-    def reset(self, task: EnvTask, prompt: str, seed: int) -> None:
-        self._task, self._prompt, self._seed = task, prompt, int(seed)
-        self._history = []
+    def _new_episode(self) -> None:
+        """Forget everything one episode learnt."""
+        self._history: list[FoldAction] = []
         self._visited: set[bytes] = set()
         # per-episode memos (Level-0 and the greedy proposer are deterministic): the
         # rollout of the chosen candidate is where the next decision starts, so its
@@ -199,6 +196,11 @@ class Learn2FoldMPC:
         self._greedy_memo: dict[tuple, list] = {}
         self._route: list[tuple[bytes, FoldAction]] = []  # a found plan: (state, action)
         self._search_after = 0
+
+    # ------------------------------------------------------------------ Agent
+    def reset(self, task: EnvTask, prompt: str, seed: int) -> None:
+        self._task, self._prompt, self._seed = task, prompt, int(seed)
+        self._new_episode()
 
     def act(self, state: FoldState) -> Decision:
         if self._task is None:
@@ -325,15 +327,14 @@ class Learn2FoldMPC:
         if dist(start) == 0:
             return [(sid, stop)], 0
         seen = {sid} | self._visited
-        beam = [(0.0, start, list(self._history), [])]
+        beam = [(0.0, start, sid, list(self._history), [])]
         nodes = 0
         for _ in range(c.search_depth):
             children = []
-            for logp, state, history, path in beam:
+            for logp, state, here, history, path in beam:
                 if nodes >= c.search_budget:
                     return None, nodes
                 nodes += 1
-                here = _state_id(state)
                 options = self._greedy(state, history)
                 if c.search_line_folds:
                     options = [*options, *self._line_folds(state, history, options)]
@@ -357,6 +358,7 @@ class Learn2FoldMPC:
                             score - c.lambda_goal * d,
                             score,
                             r.next_state,
+                            nid,
                             [*history, p.action],
                             route,
                         )
@@ -364,7 +366,7 @@ class Learn2FoldMPC:
             if not children:
                 return None, nodes
             children.sort(key=lambda x: -x[0])
-            beam = [(sc, st, h, rt) for _, sc, st, h, rt in children[: c.search_width]]
+            beam = [child[1:] for child in children[: c.search_width]]
         return None, nodes
 
     def _lm_only(self, state: FoldState) -> Decision:
@@ -406,7 +408,8 @@ class Learn2FoldMPC:
         if c.horizon > 1 and results is not None:
             if c.rollout == "level0":  # exact trajectories: their best distance, or a failure
                 ahead = [
-                    self._rollout_level0(p.action, r) for p, r in zip(cands, results, strict=True)
+                    self._rollout_level0(p.action, r, float(d))
+                    for p, r, d in zip(cands, results, exact, strict=True)
                 ]
                 failed = np.array([f for _, f in ahead], dtype=bool)
                 u = np.where(failed, 1.0, [d for d, _ in ahead])
@@ -445,15 +448,15 @@ class Learn2FoldMPC:
                 best[i] = float(_predicted_distance(task, pred.next_alpha).min())
         return best
 
-    def _rollout_level0(self, action: FoldAction, result: Any) -> tuple[float, bool]:
-        """The exact trajectory after ``action``: up to ``horizon - 1`` more steps, each the
-        most likely of the proposer's greedy ``k_rollout`` that Level-0 accepts. Returns
-        the best goal distance on the way and whether it ends in a predicted failure (a
-        ``stop`` or a dead end short of the target)."""
+    def _rollout_level0(self, action: FoldAction, result: Any, d: float) -> tuple[float, bool]:
+        """The exact trajectory after ``action`` (whose next state is at goal distance
+        ``d``): up to ``horizon - 1`` more steps, each the most likely of the proposer's
+        greedy ``k_rollout`` that Level-0 accepts. Returns the best goal distance on the
+        way and whether it ends in a predicted failure (a ``stop`` or a dead end short of
+        the target)."""
         c, task = self.config, self._task
         assert task is not None
         state, history = result.next_state, [*self._history, action]
-        d = goal_distance(state.alpha, task.target_alpha, task.creases)
         if action.op is Op.STOP:
             return d, d > 0
         best = d

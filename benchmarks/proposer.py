@@ -25,7 +25,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import re
 import shutil
 import statistics
 import subprocess
@@ -37,6 +36,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from agents.evaluation.tables import RESULTS_HEADER, write_marked_section  # noqa: E402
 from benchmarks.report import write_section  # noqa: E402
 
 RESULTS = ROOT / "docs" / "results.md"
@@ -46,19 +46,6 @@ TARGETS = {"test_iid": 0.95, "test_ood": 0.90}
 
 
 # ----------------------------------------------------------------------------- results
-def _write_results(body: str) -> None:
-    from fold_env.cp.io.atomic import atomic_write_text
-
-    text = RESULTS.read_text() if RESULTS.exists() else "# Results\n"
-    section = f"<!-- begin {SECTION} -->\n## {SECTION}\n\n{body.strip()}\n<!-- end {SECTION} -->\n"
-    pattern = re.compile(rf"<!-- begin {SECTION} -->.*?<!-- end {SECTION} -->\n", re.S)
-    if pattern.search(text):
-        text = pattern.sub(lambda _: section, text)
-    else:
-        text = text.rstrip() + "\n\n" + section
-    atomic_write_text(RESULTS, text)
-
-
 def results(args: argparse.Namespace) -> None:
     import hashlib
 
@@ -98,7 +85,7 @@ expert's earlier slots, over the steps that use the slot. Steps are pooled over 
 Targets (issue 19): {verdict}. Tuning used val only.
 """
     if args.write:
-        _write_results(body)
+        write_marked_section(RESULTS, SECTION, body, header=RESULTS_HEADER)
         print(f"wrote the {SECTION} section of {RESULTS}")
 
 

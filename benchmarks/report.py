@@ -18,7 +18,17 @@ Targets come from the issues and are quoted next to the figures, met or not.
 """
 
 
-def write_section(name: str, body: str, *, command: str, notes: str = "") -> None:
+def write_section(
+    name: str,
+    body: str,
+    *,
+    command: str,
+    notes: str = "",
+    doc: Path = DOC,
+    header: str = HEADER,
+) -> None:
+    """Section ``name`` of ``doc`` (docs/benchmarks.md unless given; created with
+    ``header``): the command, the date and the machine, ``notes``, then ``body``."""
     machine = f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
     section = (
         f"<!-- begin {name} -->\n## {name}\n\n"
@@ -27,4 +37,4 @@ def write_section(name: str, body: str, *, command: str, notes: str = "") -> Non
         + body.strip()
         + f"\n<!-- end {name} -->\n"
     )
-    replace_marked_section(DOC, name, section, header=HEADER)
+    replace_marked_section(doc, name, section, header=header)

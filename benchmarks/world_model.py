@@ -22,8 +22,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import platform
-import re
 import statistics
 import sys
 import time
@@ -35,14 +33,10 @@ sys.path.insert(0, str(ROOT))
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
 
-from fold_env.cp.io.atomic import atomic_write_text  # noqa: E402
+from agents.evaluation.tables import RESULTS_HEADER  # noqa: E402
+from benchmarks.report import write_section  # noqa: E402
 
 RESULTS = ROOT / "docs" / "results.md"
-RESULTS_HEADER = """# Results
-
-Held-out numbers of the learned parts, each section produced by the committed command it
-names. Every figure comes with its count and a 95% bootstrap interval over instances.
-"""
 TARGETS = {"validity_auroc": 0.95, "mask_iou": 0.90, "violation_auroc": 0.90, "reason_acc": 0.90}
 
 
@@ -180,8 +174,6 @@ def run_speed(args: argparse.Namespace) -> int:
     body = "\n".join(lines)
     print(notes + "\n\n" + body)
     if args.write:
-        from benchmarks.report import write_section
-
         cmd = "python benchmarks/world_model.py speed " + " ".join(
             [f"--steps {args.steps}", "--threads", *map(str, args.threads), "--write"]
         )
@@ -231,11 +223,13 @@ def run_results(args: argparse.Namespace) -> int:
     body = "\n".join(lines)
     print(notes + "\n\n" + body)
     if args.write:
-        write_results_section(
+        write_section(
             "World model",
             body,
             command=f"python benchmarks/world_model.py results --reps {args.reps} --write",
             notes=notes,
+            doc=RESULTS,
+            header=RESULTS_HEADER,
         )
     return 0
 
@@ -266,28 +260,6 @@ def _results_notes(verdict: str, n: dict, sidecar: Path, reps: int, seconds: flo
         f"Targets on test_ood (tuned on val only): {verdict}. "
         f"Run time {seconds:.0f} s."
     )
-
-
-def write_results_section(name: str, body: str, *, command: str, notes: str = "") -> None:
-    """Replace (or add) section ``name`` of docs/results.md, atomically."""
-    text = RESULTS.read_text() if RESULTS.exists() else RESULTS_HEADER
-    machine = f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
-    section = (
-        f"<!-- begin {name} -->\n## {name}\n\n"
-        f"`{command}` — {time.strftime('%Y-%m-%d')}, {machine}\n\n"
-        + (notes.strip() + "\n\n" if notes else "")
-        + body.strip()
-        + f"\n<!-- end {name} -->\n"
-    )
-    pattern = re.compile(
-        rf"<!-- begin {re.escape(name)} -->.*?<!-- end {re.escape(name)} -->\n", re.S
-    )
-    text = (
-        pattern.sub(lambda _: section, text)
-        if pattern.search(text)
-        else text.rstrip() + "\n\n" + section
-    )
-    atomic_write_text(RESULTS, text)
 
 
 def main(argv: list[str] | None = None) -> int:

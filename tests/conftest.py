@@ -10,6 +10,27 @@ import pytest
 FIXTURES = Path(__file__).parent / "fixtures"
 
 
+def flat_folder_published() -> list[tuple[str, int, list[int], bool]]:
+    """INDEX.md's table of Flat-Folder's published results: (fixture file, layer-order
+    states, components without Flat-Folder's leading propagated group, limited)."""
+    table = (FIXTURES / "INDEX.md").read_text().split("## Flat-Folder's published results", 1)[1]
+    ff = FIXTURES / "flat-folder"
+    rows = []
+    for line in table.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) != 8 or not re.match(r"(grids )?\d{3}$", cells[0]):
+            continue
+        prefix, title, _faces, states, comps, limited = cells[:6]
+        if prefix.startswith("grids"):
+            (path,) = ff.glob(f"{prefix.split()[1]}_brown_*.fold")
+        else:
+            want = title.replace(" ", "_")
+            (path,) = [p for p in ff.glob(f"{prefix}_*.fold") if want in p.name]
+        comp = [int(c) for c in comps.split("×")][1:]
+        rows.append((path.name, int(states), comp, limited != "no limit"))
+    return rows
+
+
 def fixture_rows() -> dict[str, dict[str, str]]:
     """INDEX.md table rows keyed by 'folder/file': stats and flat-foldability claim."""
     rows: dict[str, dict[str, str]] = {}

@@ -8,11 +8,10 @@ valid but unsatisfiable fixtures, keep their exact verdicts; the report is typed
 from __future__ import annotations
 
 import json
-import re
 
 import numpy as np
 import pytest
-from conftest import FIXTURES
+from conftest import FIXTURES, flat_folder_published
 
 import fold_env
 from fold_env.cp import CreasePattern, load
@@ -24,27 +23,7 @@ FF = FIXTURES / "flat-folder"
 OS = FIXTURES / "origami-simulator"
 
 
-def published() -> list[tuple[str, int, list[int], bool]]:
-    """INDEX.md's Flat-Folder table: (file, states, components without the leading
-    propagated group, limited)."""
-    table = (FIXTURES / "INDEX.md").read_text().split("## Flat-Folder's published results")[1]
-    rows = []
-    for line in table.splitlines():
-        cells = [c.strip() for c in line.strip().strip("|").split("|")]
-        if len(cells) != 8 or not re.match(r"(grids )?\d{3}$", cells[0]):
-            continue
-        prefix, title, _faces, states, comps, limited = cells[:6]
-        if prefix.startswith("grids"):
-            (path,) = FF.glob(f"{prefix.split()[1]}_brown_*.fold")
-        else:
-            (path,) = [p for p in FF.glob(f"{prefix}_*.fold") if title.replace(" ", "_") in p.name]
-        rows.append(
-            (path.name, int(states), [int(c) for c in comps.split("×")][1:], limited != "no limit")
-        )
-    return rows
-
-
-PUBLISHED = published()
+PUBLISHED = flat_folder_published()
 
 
 def test_the_table_has_the_imprecise_fixtures() -> None:

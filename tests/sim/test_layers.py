@@ -4,12 +4,11 @@ FOLD conventions, big-little-big, and ``learn2fold check``."""
 from __future__ import annotations
 
 import json
-import re
 from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import FIXTURES
+from conftest import FIXTURES, flat_folder_published
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 from reference_layers import reference_count
@@ -37,28 +36,7 @@ def problem_of(cp: CreasePattern):
     return build_layer_problem(cp, geom)
 
 
-def published_states() -> list[tuple[str, int, list[int], bool]]:
-    """INDEX.md's bottom table: (fixture file, states, components without FF's leading
-    propagated group, limited)."""
-    text = (FIXTURES / "INDEX.md").read_text()
-    table = text.split("## Flat-Folder's published results", 1)[1]
-    rows = []
-    for line in table.splitlines():
-        cells = [c.strip() for c in line.strip().strip("|").split("|")]
-        if len(cells) != 8 or not re.match(r"(grids )?\d{3}$", cells[0]):
-            continue
-        prefix, title, _faces, states, comps, limited = cells[:6]
-        if prefix.startswith("grids"):
-            (path,) = FF.glob(f"{prefix.split()[1]}_brown_*.fold")
-        else:
-            want = title.replace(" ", "_")
-            (path,) = [p for p in FF.glob(f"{prefix}_*.fold") if want in p.name]
-        comp = [int(c) for c in comps.split("×")][1:]
-        rows.append((path.name, int(states), comp, limited != "no limit"))
-    return rows
-
-
-PUBLISHED = published_states()
+PUBLISHED = flat_folder_published()
 #: Rows whose files are drawn imprecisely: Flat-Folder's counts need its merge radius
 #: (``fold_env.check``; tests/sim/test_check.py), not the exact default used here.
 IMPRECISE = ("025_", "072_", "250_")
