@@ -20,9 +20,11 @@ the program there:
    reflections and the changed creases rule most candidates out); the order of the others
    is unchanged, so the action found is the same first match (tested against the unpruned
    order), and the matching trial's result is kept as the step's state;
-3. a step no line op reproduces is tried as a compound op (collapse, squash, petal,
-   rabbit_ear, sink; :mod:`fold_env.sim.completion`): the ops whose signature accepts the
-   step's change, seeded at each changed edge (edge index, then left/right);
+3. a step no line op reproduces is tried as a compound op (:mod:`fold_env.sim.completion`):
+   first the traditional move the step's crease change is (squash, petal, sink or
+   rabbit_ear by the definitions of :mod:`fold_env.sim.traditional`), then collapse, then
+   the other ops, each only if its signature accepts the change, seeded at each changed
+   edge (edge index, then left/right); the token names the move a diagram names;
 4. a step no single token reproduces (two rabbit ears at once, two flaps unfolded at once,
    an accordion pleat: changes on lines that share no interior vertex, which no one
    completion reaches) is grounded as several token actions (``_find_split``): a first
@@ -30,8 +32,10 @@ the program there:
    value (a part of the step), and the rest of the step is grounded from its result, in
    the same fixed order (changed edge, op — line ops, then compound ops —, side, scope),
    depth first, within a fixed budget of simulator trials (once it is spent, the first
-   parts already tried are still completed by one action each). The actions of one step are
-   recorded with its index (``GroundedProgram.steps``).
+   parts already tried are still completed by one action each). A compound part is then
+   renamed to the move its own change is, where that op's token gives the same state
+   (``_named``). The actions of one step are recorded with its index
+   (``GroundedProgram.steps``).
 """
 
 from __future__ import annotations
@@ -50,6 +54,7 @@ from .linefold import line_through, side_of_faces
 from .program import ProgramRun
 from .reasons import Reason
 from .state import FoldState
+from .traditional import traditional_op
 
 #: Reverse folds are tried after the simple folds (their token form is the same).
 _REVERSE_OPS = ("inside_reverse", "outside_reverse")
@@ -138,7 +143,8 @@ def ground_program(run: ProgramRun, *, sim: Level0Sim | None = None) -> Grounded
         parts = [found] if found is not None else _find_split(sim, canon, state, target)
         if parts is None:
             raise GroundingError(k, "no token action on the final CP reproduces this step")
-        for action, result in parts:
+        for part in parts:
+            action, result = _named(sim, canon, state, *part)
             actions.append(action)
             step_of.append(k)
             # The matching trial's result is the step's result (the simulator is
@@ -416,15 +422,45 @@ def _find_line_op(
     return None
 
 
+def _compound_order(state: FoldState, alpha: np.ndarray) -> list[Op]:
+    """The compound ops in the order grounding tries them for a step to ``alpha``: the
+    traditional move the change is (:func:`fold_env.sim.traditional.traditional_op`),
+    then ``collapse``, then the others (a step whose own op's completion is not the step)."""
+    named = traditional_op(state, alpha)
+    return list(dict.fromkeys((named, Op.COLLAPSE, *COMPOUND_OPS)))
+
+
+def _named(
+    sim: Level0Sim, cp: CreasePattern, state: FoldState, action: FoldAction, result: StepResult
+) -> tuple[FoldAction, StepResult]:
+    """A compound part of a split step under the name of the move it is: the first seed
+    (changed edge, then left/right) whose token of that op gives the same state, else the
+    action found."""
+    if action.op not in COMPOUND_OPS:
+        return action, result
+    nxt = result.next_state
+    named = traditional_op(state, nxt.alpha)
+    if named is action.op:
+        return action, result
+    for e in np.flatnonzero(nxt.alpha != state.alpha).tolist():
+        for side in ("left", "right"):
+            trial = FoldAction.make(named.value, e, side, "all", None, n_edges=cp.n_edges)
+            r = sim.step(cp, state, trial)
+            if r.valid and _same(r.next_state, nxt):
+                return trial, r
+    return action, result
+
+
 def _find_compound(
     sim: Level0Sim, cp: CreasePattern, state: FoldState, target: FoldState, edges: np.ndarray
 ) -> tuple[FoldAction, StepResult] | None:
-    """A compound token op reproducing the step: only ops whose signature accepts the
-    step's crease change are tried, and only seeds whose kept face (the seed's face on the
-    side that does not move) keeps its isometry in the target — the completion holds that
-    face still, so no other seed can reproduce the step."""
+    """A compound token op reproducing the step, the traditional move the step is first
+    (:func:`_compound_order`): only ops whose signature accepts the step's crease change
+    are tried, and only seeds whose kept face (the seed's face on the side that does not
+    move) keeps its isometry in the target — the completion holds that face still, so no
+    other seed can reproduce the step."""
     change = changes_between(state, target.alpha)
-    ops = [op for op in COMPOUND_OPS if SIGNATURES[op](change)]
+    ops = [op for op in _compound_order(state, target.alpha) if SIGNATURES[op](change)]
     tol = 1e-9 * cp.scale
     still = (np.abs(target.faces_matrix - state.faces_matrix).max(axis=(1, 2)) <= 1e-9) & (
         np.abs(target.faces_translation - state.faces_translation).max(axis=1) <= tol

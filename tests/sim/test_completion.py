@@ -179,11 +179,13 @@ def test_bad_compound_tokens(preliminary: GroundedProgram) -> None:
 
 # ----------------------------------------------------------------------------- petal
 def test_token_petal_fold_of_the_bird_base(bird: GroundedProgram) -> None:
+    # Grounded as the petal token (the step's change is a petal fold); the generic
+    # collapse from the same seed reaches the same state, the name is the only difference.
     g = bird
-    k = next(i for i, a in enumerate(g.actions) if i > 5 and a.op is Op.COLLAPSE)
+    k = next(i for i, a in enumerate(g.actions) if a.op is Op.PETAL)
     before, target = g.states[k], g.states[k + 1]
     action = g.actions[k]
-    r = Level0Sim().step(g.cp, before, FoldAction.make("petal", action.edge, action.side, "all"))
+    r = Level0Sim().step(g.cp, before, FoldAction.make("collapse", action.edge, action.side, "all"))
     assert r.valid and r.next_state == target.evolve(t=before.t + 1)
     change = changes_between(before, target.alpha)
     assert len(change.folds) == 6 and len(change.unfolds) == 2 and not change.flips
@@ -327,7 +329,8 @@ def _on_segment(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> bool:
 
 # ----------------------------------------------------------------------------- grounding
 def test_bird_base_grounds_with_token_compound_ops(bird: GroundedProgram) -> None:
-    assert sum(a.op is Op.COLLAPSE for a in bird.actions) == 3
+    compound = [a.op for a in bird.actions if a.op in (Op.COLLAPSE, Op.PETAL)]
+    assert compound == [Op.COLLAPSE, Op.PETAL, Op.PETAL]  # the preliminary base, 2 petals
     s = replay(bird)
     assert s == bird.states[-1]
 

@@ -49,7 +49,8 @@ def test_an_invalid_run_is_refused() -> None:
 
 def _first_match_unpruned(sim: Level0Sim, cp, state: FoldState, target: FoldState):
     """The documented trial order with no candidate ruled out (the reference the pruned
-    search must agree with): changed edge, op, side, scope; then compound ops."""
+    search must agree with): changed edge, op, side, scope; then compound ops (the
+    traditional move first)."""
     import numpy as np
 
     from fold_env.sim.completion import COMPOUND_OPS
@@ -68,7 +69,13 @@ def _first_match_unpruned(sim: Level0Sim, cp, state: FoldState, target: FoldStat
                     r = sim.step(cp, state, a)
                     if r.valid and r.next_state.evolve(t=0) == target.evolve(t=0):
                         return a
-    for op in COMPOUND_OPS if len(changed) else ():
+    # The traditional move the change is comes first, then collapse, then the others.
+    from fold_env.sim.actions import Op
+    from fold_env.sim.traditional import traditional_op
+
+    first = traditional_op(state, target.alpha)
+    compound = [first, *(op for op in (Op.COLLAPSE, *COMPOUND_OPS) if op is not first)]
+    for op in dict.fromkeys(compound) if len(changed) else ():
         for e in changed.tolist():
             for side in ("left", "right"):
                 a = FoldAction.make(op.value, e, side, "all", None, n_edges=cp.n_edges)
