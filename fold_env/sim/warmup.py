@@ -29,7 +29,7 @@ from pathlib import Path
 #: (swan), compound ops (crane: petal and rabbit-ear folds; waterbomb; square twist).
 WARMUP_INSTANCES = (
     "dog_face/ear=0.2,tilt=0,chin=0.25/identity",
-    "swan/neck=0.5625,head=0.0625/identity",
+    "swan/neck=0.5625,head=0.0625,head_fold=inside/identity",
     "waterbomb/corner=0.5,sides=centre,back=no/identity",
     "square_twist/r=0.25,centre=middle,side=back,grid=twist/identity",
     "crane/neck=0.46194,tail=0.46194,head=0.114701/identity",

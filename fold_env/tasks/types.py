@@ -79,6 +79,9 @@ class Category:
     #: Held-out combinations of options, each seen apart in training: a setting matching
     #: every ``name: value`` of one of them is OOD.
     ood_combos: tuple[Mapping[str, Value], ...] = ()
+    #: Combinations left out of :meth:`settings` because they fold the same model as
+    #: another setting (an option that only matters where another one is present).
+    redundant: tuple[Mapping[str, Value], ...] = ()
 
     def __post_init__(self) -> None:
         if self.tier not in TIERS:
@@ -86,6 +89,13 @@ class Category:
         if not self.nouns:
             raise ValueError(f"category {self.name!r} needs at least one noun for prompts")
         params = {p.name: p for p in self.params}
+        for combo in self.redundant:
+            for k, v in combo.items():
+                if k not in params or v not in params[k].all_values:
+                    raise ValueError(
+                        f"category {self.name!r}: redundant combination {dict(combo)} "
+                        f"names {k}={v!r}, which is not a value of a parameter"
+                    )
         for combo in self.ood_combos:
             for k, v in combo.items():
                 if k not in params or v not in params[k].values:
@@ -95,11 +105,17 @@ class Category:
                     )
 
     def settings(self) -> list[dict[str, Value]]:
-        """Every parameter setting, in a fixed order (the product of the value lists)."""
+        """Every parameter setting, in a fixed order (the product of the value lists, less
+        the ``redundant`` combinations)."""
         names = [p.name for p in self.params]
-        return [
+        settings = (
             dict(zip(names, combo, strict=True))
             for combo in product(*(p.all_values for p in self.params))
+        )
+        return [
+            s
+            for s in settings
+            if not any(all(s[k] == v for k, v in c.items()) for c in self.redundant)
         ]
 
     def is_ood(self, setting: Setting) -> bool:

@@ -129,7 +129,7 @@ def _gen() -> TaskGenerator:
 
 IIDS = (
     "crane/neck=0.46194,tail=0.46194,head=0.114701/rot90",
-    "swan/neck=0.5625,head=0.0625/identity",
+    "swan/neck=0.5625,head=0.0625,head_fold=inside/identity",
 )
 
 

@@ -43,7 +43,7 @@ REFERENCE_SETTINGS = {
     "heart": ("heart", {"top": 0.75, "lobe": 1.0, "dip": 1.0}, "runs"),
     "kabuto": ("kabuto", {"horn": 0.0, "brim": 0.75, "back": "up"}, "exact"),
     "cicada": ("cicada", {"wing": 0.0, "head": 0.625, "band": 0.125}, "exact"),
-    "swan": ("swan", {"neck": 0.4375, "head": 0.0625}, "exact"),
+    "swan": ("swan", {"neck": 0.4375, "head": 0.0625, "head_fold": "inside"}, "exact"),
     "house": ("house", {"door": 0.25, "fold": 0.5, "centre": True}, "squash"),
     "pinwheel": ("pinwheel", {"strip": 0.25, "book": False, "diagonals": False}, "squash"),
     "fortune_teller": ("fortune_teller", {"inset1": 0.0, "inset2": 0.0, "book": True}, "exact"),

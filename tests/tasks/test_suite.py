@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from collections import Counter
 
 import numpy as np
@@ -202,3 +203,13 @@ def test_a_pending_category_is_listed_only_when_named() -> None:
     assert len(ids) == 8 * len(get_category(name).settings())
     assert all(i.startswith(f"{name}/") for i in ids)
     assert not any(i.startswith(f"{name}/") for i in list_instances())
+
+
+def test_redundant_settings_are_left_out_and_checked() -> None:
+    # The swan's unfolded head is folded neither way: one setting, not two.
+    cat = get_category("swan")
+    heads = Counter((s["head"], s["head_fold"]) for s in cat.settings())
+    assert (0.0, "outside") not in heads and heads[(0.0, "inside")] == 6
+    assert heads[(0.0625, "outside")] == 6
+    with pytest.raises(ValueError, match="redundant"):
+        dataclasses.replace(cat, redundant=({"head": 0.3},))

@@ -5,12 +5,14 @@ Source: the traditional swan (models.md S7), kite axis along the paper diagonal
 onto it (kite base); turn over; valley the new edges onto the axis again (11.25° to the
 axis, through all layers); mountain the model in half along the axis; inside reverse fold
 the narrow point up as the neck along a line at 45° to the spine; inside reverse fold its
-tip as the head the same way. 9 steps, ops Pc, V, TO, M, IR; flat. The program without
-the head fold ends with the neck's tip pointing straight up (a shorter diagram).
+tip as the head the same way, or outside reverse it (the head wraps around the neck's
+outside and ends level). 9 steps, ops Pc, V, TO, M, IR, OR; flat. The program
+without the head fold ends with the neck's tip pointing straight up (a shorter diagram).
 
 Parameters: ``neck`` — the spine point, in paper (s, s), where the neck's reverse fold
 crosses the spine (7/16 in the reference: smaller gives a shorter neck); ``head`` — the
-same for the head (1/16 in the reference; ``0`` leaves the head unfolded). Every crease of
+same for the head (1/16 in the reference; ``0`` leaves the head unfolded); ``head_fold`` —
+``inside`` (the reference) or ``outside`` reverse. Every crease of
 the kite and of the narrowing runs through (0, 0), so each layer near the spine is a
 linear image of the paper there: the paper point (s, s·tan 3π/16) lies on the 45° line
 through the spine point (s, s) for every s, which is why one formula serves every setting.
@@ -33,8 +35,16 @@ def _reverse(s: float, seed: tuple[float, float]) -> S:
     return S("inside_reverse", ((s, s), (s, s * T3)), moving=seed, scope="flap", flap=seed)
 
 
+def _outside_reverse(s: float, seed: tuple[float, float]) -> S:
+    # The fold line through the spine point (s, s) along the paper's vertical: on the
+    # upright neck it runs at 45° the other way from the inside reverse's line, so the tip
+    # wraps around the outside of the neck and ends level.
+    return S("outside_reverse", ((s, s), (s, s * (2 - T3))), moving=seed, scope="flap", flap=seed)
+
+
 def program(p: Setting) -> list[S]:
     neck, head = float(p["neck"]), float(p["head"])
+    head_step = _outside_reverse if p["head_fold"] == "outside" else _reverse
     steps = [
         S("precrease", ((0, 0), (1, 1)), moving=(1, 0)),
         S("valley", ((0, 0), (R2 - 1, 1)), moving=(0, 1)),  # kite
@@ -46,7 +56,7 @@ def program(p: Setting) -> list[S]:
         _reverse(neck, (0.05, 0.04)),  # neck
     ]
     if head > 0:
-        steps.append(_reverse(head, (0.01, 0.008)))  # head, on the neck's tip
+        steps.append(head_step(head, (0.01, 0.008)))  # head, on the neck's tip
     return steps
 
 
@@ -80,7 +90,14 @@ CATEGORY = Category(
                 0.125: "with a very long head",
             },
         ),
+        Param(
+            "head_fold",
+            ("inside", "outside"),
+            words={"outside": "with the head reversed outside"},
+        ),
     ),
+    # An unfolded head is folded neither way: one setting, not two.
+    redundant=({"head": 0.0, "head_fold": "outside"},),
     program=program,
     ood_doc="head = 0 (no head fold: a reverse fold less than every training swan) is held out.",
 )
