@@ -9,7 +9,8 @@
   (same canonical CP and token program) and compares each instance's CP and program
   hashes with the release's. Exit 1 if any instance fails or any hash differs.
 * ``tasks show CATEGORY [--setting k] [--symmetry g] [--png OUT]``: the instance's
-  program (line mode and tokens) and, with ``--png``, a sheet of state cards (the CP
+  program: each token action with its diagram caption (:mod:`fold_env.sim.caption`),
+  then the line-mode steps, and, with ``--png``, a sheet of state cards (the CP
   with the creases folded so far, and the folded state, after every step).
 * ``tasks release [--write [--workers W] | --check]``: the versioned release file
   (``fold_env/data/origamicode/v<N>.json.gz``: splits, CP and program hashes, prompts);
@@ -27,6 +28,7 @@ import time
 from collections import Counter
 from typing import Any
 
+from fold_env.sim.caption import captions
 from fold_env.tasks import SPLITS, all_categories, build_instance, get_category, list_instances
 from fold_env.tasks.build import TaskBuildError
 from fold_env.tasks.prompts import N_TEST_PROMPTS, N_VAL_PROMPTS
@@ -190,7 +192,7 @@ def run_verify(args: argparse.Namespace) -> int:
     released = release_membership()
     mismatches = hash_problems(
         (
-            {"id": r.id, "cp_hash": r.cp_hash, "program_hash": r.program_hash}
+            {"id": r.id, "cp_hash": r.cp_hash, "program_hash": r.program_hash, "ops": r.op_counts}
             for r in reps
             if r.ok and r.id in released
         ),
@@ -276,14 +278,13 @@ def run_show(args: argparse.Namespace) -> int:
         f"crease pattern G*: {inst.cp.n_vertices} vertices, {inst.cp.n_edges} edges, "
         f"{inst.cp.n_faces} faces"
     )
-    if len(inst.line_program) == len(inst.actions):
-        for k, (step, action) in enumerate(zip(inst.line_program, inst.actions, strict=True)):
-            print(f"{k + 1:>3}. {action.to_text():<32} {json.dumps(step.to_dict())}")
-    else:  # a step that no single token reproduces grounds to several actions
-        for k, action in enumerate(inst.actions):
-            print(f"{k + 1:>3}. {action.to_text()}")
-        for k, step in enumerate(inst.line_program):
-            print(f"  line step {k + 1}: {json.dumps(step.to_dict())}")
+    # Each action with its diagram caption; the line-mode steps they ground follow (a step
+    # no single token reproduces grounds to several actions).
+    said = captions(inst.states, inst.actions)
+    for k, (action, text) in enumerate(zip(inst.actions, said, strict=True)):
+        print(f"{k + 1:>3}. {action.to_text():<32} {text}")
+    for k, step in enumerate(inst.line_program):
+        print(f"  line step {k + 1}: {json.dumps(step.to_dict())}")
     if args.png:
         _state_sheet(inst, args.png)
         print(f"wrote {args.png}")
