@@ -6,7 +6,8 @@
 
 ``verify`` builds and replays every instance of the suite (as ``learn2fold tasks verify``
 does on a sample in CI) and writes ``docs/dataset.md``'s suite tables (per category and
-tier: instances, valid, distinct sequences, steps per program, ops used, build time) and a
+tier: instances, valid, distinct sequences, steps per program, ops used, build time; the
+expert actions per op and tier) and a
 "Full verification" section in ``docs/benchmarks.md``. ``data`` generates the default
 dataset into a temporary directory (fresh: nothing reused), times it, and writes the
 per-kind validity and reasons tables into ``docs/dataset.md`` and the time into
@@ -38,6 +39,7 @@ import numpy as np
 from benchmarks.report import write_section
 from fold_env.cp.io.atomic import replace_marked_section
 from fold_env.dataengine.engine import DataConfig, generate
+from fold_env.sim.actions import Op
 from fold_env.tasks import all_categories, list_instances
 from fold_env.tasks.release import load_prompts, load_release
 from fold_env.tasks.verify import InstanceReport, verify_suite
@@ -68,6 +70,37 @@ def _read_log(path: str) -> dict[str, tuple[str, InstanceReport]]:
             commit = rec.pop("commit", "unknown")
             out[rec["id"]] = (commit, InstanceReport(**rec))
     return out
+
+
+def _op_table(reps: list[InstanceReport]) -> str:
+    """Expert token actions per op and tier (over the valid instances' programs), with the
+    number of categories whose programs use the op."""
+    tiers = list(dict.fromkeys(c.tier for c in all_categories()))
+    counts: dict[str, Counter] = defaultdict(Counter)
+    cats: dict[str, set[str]] = defaultdict(set)
+    for r in reps:
+        if r.ok:
+            for op, n in r.op_counts.items():
+                counts[op][r.tier] += n
+                cats[op].add(r.category)
+    total = {t: sum(c[t] for c in counts.values()) for t in tiers}
+    order = [op.value for op in Op if op.value in counts]
+    head = "| op | " + " | ".join(tiers) + " | all | share | categories |\n"
+    head += "|---" * (len(tiers) + 4) + "|\n"
+    rows = []
+    for op in order:
+        n = sum(counts[op].values())
+        rows.append(
+            f"| {op} | "
+            + " | ".join(str(counts[op][t]) for t in tiers)
+            + f" | {n} | {100 * n / max(1, sum(total.values())):.1f}% | {len(cats[op])} |"
+        )
+    rows.append(
+        "| **all** | "
+        + " | ".join(str(total[t]) for t in tiers)
+        + f" | {sum(total.values())} | 100% | |"
+    )
+    return "Expert token actions by op and tier:\n\n" + head + "\n".join(rows)
 
 
 def run_verify(args: argparse.Namespace) -> int:
@@ -121,6 +154,7 @@ def run_verify(args: argparse.Namespace) -> int:
         t["distinct"] += len(keys)
     failed = [r for r in reps if not r.ok]
     distinct = len({r.key for r in reps if r.ok})
+    op_table = _op_table(reps)
     prompts = load_prompts("test")
     n_val = len(load_prompts("val"))
     body = (
@@ -132,6 +166,8 @@ def run_verify(args: argparse.Namespace) -> int:
             f"| {t} | {c['categories']} | {c['instances']} | {c['valid']} | {c['distinct']} |"
             for t, c in tier_rows.items()
         )
+        + "\n\n"
+        + op_table
         + (
             f"\n\nVerified a seeded sample of {len(reps)} of the {population} instances "
             f"(`--sample {args.sample} --seed {args.seed}`); the columns count the sample."

@@ -2,8 +2,8 @@
 
 A split by crease pattern needs every instance built (:mod:`.splits`), so a *release*
 writes the result down: ``fold_env/data/origamicode/v<N>.json.gz`` holds, per instance,
-its split, its CP geometry hash (canonical, reduced over the 8 symmetries) and its token
-program hash, and the prompts of every split (test over ``test_iid`` and ``test_ood``,
+its split, its CP geometry hash (canonical, reduced over the 8 symmetries), its token
+program hash and how often each op occurs in that program (v3 on), and the prompts of every split (test over ``test_iid`` and ``test_ood``,
 validation over ``val``, training over ``train``). Published numbers refer to this fixed
 list even if a later version of the code changes a category.
 
@@ -57,7 +57,7 @@ __all__ = [
 ]
 
 #: The current release version (what changed in each: docs/dataset.md, "Releases").
-RELEASE = 2
+RELEASE = 3
 RELEASE_DIR = Path(__file__).resolve().parent.parent / "data" / "origamicode"
 #: SPEC §6: at least this share of test_ood instances need a token program no train
 #: instance has.
@@ -91,6 +91,7 @@ def _hash_setting(key: tuple[str, str]) -> list[dict[str, Any]]:
                 "program_hash": program_hash(inst.actions),
                 "steps": inst.n_steps,
                 "edges": inst.cp.n_edges,
+                "ops": dict(sorted(Counter(a.op.value for a in inst.actions).items())),
             }
         )
     return out
@@ -99,7 +100,7 @@ def _hash_setting(key: tuple[str, str]) -> list[dict[str, Any]]:
 def compute_hashes(ids: Iterable[str] | None = None, *, workers: int = 1) -> Iterator[dict]:
     """Build every instance of ``ids`` (default: the whole suite) and yield its hash record
     (``id``, ``category``, ``tier``, ``ood``, ``cp_hash``, ``program_hash``, ``steps``,
-    ``edges``), a setting's 8 symmetries at a time. Raises ``TaskBuildError`` on an instance
+    ``edges``, ``ops``: how often each op occurs in its token program), a setting's 8 symmetries at a time. Raises ``TaskBuildError`` on an instance
     that does not build."""
     wanted = list(ids) if ids is not None else list_instances()
     keep = set(wanted)
@@ -285,7 +286,7 @@ def hash_problems(
         if s is None:
             out.append(f"{r['id']}: not in release v{version}")
             continue
-        for key in ("cp_hash", "program_hash"):
-            if s[key] != r[key]:
+        for key in ("cp_hash", "program_hash", "ops"):
+            if key in s and key in r and s[key] != r[key]:
                 out.append(f"{r['id']}: {key} stored {s[key]} != rebuilt {r[key]}")
     return out

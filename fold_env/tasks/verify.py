@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import hashlib
 import time
+from collections import Counter
 from collections.abc import Iterable, Iterator
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass, field
@@ -49,6 +50,8 @@ class InstanceReport:
     ok: bool
     steps: int = 0
     ops: list[str] = field(default_factory=list)
+    #: How often each op occurs in the token program.
+    op_counts: dict[str, int] = field(default_factory=dict)
     failed_step: int | None = None
     reason: str = ""
     message: str = ""
@@ -89,6 +92,7 @@ def verify_instance(iid: str, *, sim: Level0Sim | None = None) -> InstanceReport
     rep.steps, rep.n_edges, rep.n_faces = inst.n_steps, inst.cp.n_edges, inst.cp.n_faces
     rep.cp_hash, rep.program_hash = cp_geometry_hash(inst.cp), program_hash(inst.actions)
     rep.ops = sorted({a.op.value for a in inst.actions})
+    rep.op_counts = dict(sorted(Counter(a.op.value for a in inst.actions).items()))
     state = inst.start
     for k, action in enumerate(inst.actions):
         result = sim.step(inst.cp, state, action)

@@ -92,6 +92,27 @@ def test_stored_hashes_are_true_for_a_seeded_sample(release: dict) -> None:
     assert hash_problems(records, release=release) == []
 
 
+def test_every_traditional_move_occurs_in_the_expert_programs(release: dict) -> None:
+    # The count over every expert program (each instance's op counts, stored by the
+    # release and checked against rebuilt instances by the sample above and by
+    # `learn2fold tasks verify`): each named move occurs, and every crane has two petals.
+    total = Counter()
+    for r in release["instances"]:
+        total.update(r["ops"])
+    for op in ("squash", "petal", "sink", "rabbit_ear", "outside_reverse", "inside_reverse"):
+        assert total[op] > 0, op
+    cranes = [r["ops"] for r in release["instances"] if r["category"] == "crane"]
+    assert cranes and all(ops.get("petal") == 2 for ops in cranes)
+    assert all(sum(r["ops"].values()) == r["steps"] for r in release["instances"])
+
+
+def test_a_changed_op_under_the_same_id_is_caught(release: dict) -> None:
+    rel = copy.deepcopy(release)
+    rel["instances"][0]["ops"] = {"collapse": 99}
+    (record,) = compute_hashes([rel["instances"][0]["id"]])
+    assert any("ops" in p for p in hash_problems([record], release=rel))
+
+
 def test_a_geometry_change_under_the_same_id_is_caught(release: dict) -> None:
     tampered = copy.deepcopy(release)
     row = next(r for r in tampered["instances"] if r["category"] == "dog_face")

@@ -86,7 +86,7 @@ FEATURE_BOUND = 2.0
 
 
 #: Release the sizes below were measured on (``fold_env.tasks.release.RELEASE``).
-SIZES_RELEASE = 2
+SIZES_RELEASE = 3
 #: The largest crease pattern of each OrigamiCode category: ``(vertices, edges)``, from
 #: building every identity instance of release 2 (a setting's 8 symmetric instances share
 #: its sizes; the release file stores every instance's edge count, and
