@@ -107,15 +107,21 @@ def _runs_reach(cp: CreasePattern, folds: list[int], v: int) -> bool:
         adj[b].append(a)
     # Walk outwards from v along each ray; the folds on one line through v are reached
     # through collinear vertices only (checked by _common_start's collinearity).
-    seen = {v}
-    stack = [v]
+    seen = _reachable(adj, v)
+    return all(int(a) in seen and int(b) in seen for a, b in ev[folds])
+
+
+def _reachable(adj: dict[int, list[int]], start: int) -> set[int]:
+    """The nodes joined to ``start`` in the graph ``adj`` (depth first)."""
+    seen = {start}
+    stack = [start]
     while stack:
         u = stack.pop()
         for w in adj[u]:
             if w not in seen:
                 seen.add(w)
                 stack.append(w)
-    return all(int(a) in seen and int(b) in seen for a, b in ev[folds])
+    return seen
 
 
 def _has_cycle(cp: CreasePattern, folds: list[int]) -> bool:
@@ -161,14 +167,7 @@ def _is_sink(state: FoldState, folds: list[int], flips: list[int]) -> bool:
         if a >= 0 and b >= 0 and e not in fold_set:
             adj[a].append(b)
             adj[b].append(a)
-    sunk = {int(ef[flips[0], 0])}
-    stack = list(sunk)
-    while stack:
-        f = stack.pop()
-        for g in adj[f]:
-            if g not in sunk:
-                sunk.add(g)
-                stack.append(g)
+    sunk = _reachable(adj, int(ef[flips[0], 0]))
     if any((int(ef[e, 0]) in sunk) == (int(ef[e, 1]) in sunk) for e in folds):
         return False
     # ... and every crease folded before the step flips exactly where it lies inside it.

@@ -89,20 +89,19 @@ class Category:
         if not self.nouns:
             raise ValueError(f"category {self.name!r} needs at least one noun for prompts")
         params = {p.name: p for p in self.params}
-        for combo in self.redundant:
-            for k, v in combo.items():
-                if k not in params or v not in params[k].all_values:
-                    raise ValueError(
-                        f"category {self.name!r}: redundant combination {dict(combo)} "
-                        f"names {k}={v!r}, which is not a value of a parameter"
-                    )
-        for combo in self.ood_combos:
-            for k, v in combo.items():
-                if k not in params or v not in params[k].values:
-                    raise ValueError(
-                        f"category {self.name!r}: OOD combination {dict(combo)} names "
-                        f"{k}={v!r}, which is not a training value of a parameter"
-                    )
+        # A redundant combination may name any value, an OOD one only training values
+        # (each option of a held-out combination is seen in training).
+        for kind, combos in (("redundant", self.redundant), ("OOD", self.ood_combos)):
+            for combo in combos:
+                for k, v in combo.items():
+                    p = params.get(k)
+                    values = () if p is None else p.all_values if kind == "redundant" else p.values
+                    if v not in values:
+                        what = "a value" if kind == "redundant" else "a training value"
+                        raise ValueError(
+                            f"category {self.name!r}: {kind} combination {dict(combo)} "
+                            f"names {k}={v!r}, which is not {what} of a parameter"
+                        )
 
     def settings(self) -> list[dict[str, Value]]:
         """Every parameter setting, in a fixed order (the product of the value lists, less

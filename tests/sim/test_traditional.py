@@ -16,10 +16,8 @@ from test_completion import house_program, replay
 from fold_env.sim.actions import FoldAction, Op
 from fold_env.sim.completion import SIGNATURES, changes_between
 from fold_env.sim.ground import ground_program, target_states
-from fold_env.sim.level0 import Level0Sim
 from fold_env.sim.program import run_line_program
 from fold_env.sim.traditional import traditional_op
-from fold_env.sim.verify import verify_state
 from fold_env.tasks.build import build_instance
 from fold_env.tasks.catalog._bases import (
     BIRD_BASE,
@@ -37,17 +35,6 @@ COMPOUND = (Op.SQUASH, Op.PETAL, Op.SINK, Op.RABBIT_EAR, Op.COLLAPSE)
 
 def _compound_ops(actions: Sequence[FoldAction]) -> list[Op]:
     return [a.op for a in actions if a.op in COMPOUND]
-
-
-def _replays(inst: TaskInstance) -> None:
-    """The instance's tokens from the flat sheet give its states exactly, each verified."""
-    sim = Level0Sim()
-    state = inst.states[0]
-    for action, expected in zip(inst.actions, inst.states[1:], strict=True):
-        r = sim.step(inst.cp, state, action.to_text())
-        assert r.valid, (str(action), r.info["attribution"])
-        state = r.next_state
-        assert state == expected and verify_state(state).valid
 
 
 def _instance(category: str, **setting: object) -> TaskInstance:
@@ -87,7 +74,7 @@ def test_crane_programs_have_two_petals_and_an_inside_reversed_head() -> None:
     # neck, tail, head: three inside reverse folds, the head last
     assert [a.op for a in inst.actions[-3:]] == [Op.INSIDE_REVERSE] * 3
     assert inst.line_program[-1].op == "inside_reverse"
-    _replays(inst)
+    assert replay(inst) == inst.states[-1]
 
 
 def test_swan_head_as_an_outside_reverse() -> None:
@@ -95,7 +82,7 @@ def test_swan_head_as_an_outside_reverse() -> None:
     outside = _instance("swan", head_fold="outside")
     assert inside.actions[-1].op is Op.INSIDE_REVERSE
     assert outside.actions[-1].op is Op.OUTSIDE_REVERSE
-    _replays(outside)
+    assert replay(outside) == outside.states[-1]
     # A model of its own: the head's creases lie elsewhere on the paper.
     assert cp_geometry_hash(outside.cp) != cp_geometry_hash(inside.cp)
 
@@ -108,7 +95,7 @@ def test_dove_body_sink_grounds_as_sink() -> None:
     k = next(i for i, a in enumerate(inst.actions) if a.op is Op.SINK)
     change = changes_between(inst.states[k], inst.states[k + 1].alpha)
     assert change.flips and not change.unfolds
-    _replays(inst)
+    assert replay(inst) == inst.states[-1]
 
 
 def test_open_sink_of_the_preliminary_base_point_is_a_sink() -> None:
