@@ -10,7 +10,8 @@ says more than the simulator did:
   read off the faces that move (the step's ``moving_faces``): "the front flap" when,
   wherever they overlap faces that stay, they lie on the viewer's side of them, "the back
   flap" when behind, "the flap" when both or neither, "the paper" for a fold through every
-  layer of the flat square and "the model" for one through every layer later;
+  layer of the flat square and "all layers" for one through every layer later ("the
+  model" only when everything moves);
 * the direction is where the moving faces' area centroid goes in the viewer's frame
   (after a turn over or a rotation too): "upwards", "to the left", "down and to the
   right", … ; none when it barely moves (a squash or a sink presses the flap flat in
@@ -118,7 +119,7 @@ def _part(state: FoldState, moved: np.ndarray, action: FoldAction) -> str:
             Op.PRECREASE,
         )
     ):
-        return "the paper" if not (state.alpha != 0).any() else "the model"
+        return "the paper" if not (state.alpha != 0).any() else "all layers"
     pairs, above = state.pairs, state.above
     if len(pairs) == 0:
         return "the flap"
