@@ -64,6 +64,14 @@ class SolveReport:
             if ok and a.op is not Op.STOP
         ]
 
+    def instructions(self) -> list[str]:
+        """The folding sequence as diagram captions, one per executed action
+        (:func:`fold_env.sim.caption.captions`)."""
+        from fold_env.sim.caption import captions
+
+        actions = self.executed
+        return captions(self.rollout.states[: len(actions) + 1], actions)
+
     def summary(self) -> dict[str, Any]:
         return {
             "task": self.task.id,

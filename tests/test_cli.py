@@ -241,6 +241,7 @@ def test_solve_folds_a_crease_pattern_drawn_by_others_and_the_program_replays(
     assert report["success"] and report["goal_dist"] == 0 and report["step_valid"] == 1.0
     steps = json.loads(program.read_text())
     assert len(steps) == report["steps"] >= 1
+    assert len(report["instructions"]) == len(steps)  # one diagram caption per step
     assert main(["fold", str(cp), "--program", str(program), "--out", str(episode)]) == 0
     replay, original = json.loads(episode.read_text()), json.loads(solved.read_text())
     assert len(replay["file_frames"]) == len(steps) + 1  # the start and one per step

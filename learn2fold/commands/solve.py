@@ -2,9 +2,10 @@
 
 Crease pattern in, verified folding instructions out: the full Learn2Fold agent (the
 shipped proposer and world model, every step checked by Level-0) folds your flat-foldable
-crease pattern into its own M/V assignment, folded flat. Prints each step and the result;
-``--json`` prints one object with ``success``, ``steps``, ``goal_dist``, ``step_valid``
-and ``seconds``. ``--program`` writes the token program, which ``learn2fold fold FILE
+crease pattern into its own M/V assignment, folded flat. Prints each step, the result and
+the folding sequence as diagram captions ("valley fold the front flap upwards");
+``--json`` prints one object with ``success``, ``steps``, ``goal_dist``, ``step_valid``,
+``seconds`` and ``instructions`` (the captions). ``--program`` writes the token program, which ``learn2fold fold FILE
 --program P.json`` replays; ``--out`` the multi-frame FOLD episode; ``--gif`` the 3-D
 folding animated. ``--mpc KEY=VALUE`` changes a planner constant (a larger
 ``search_budget`` searches longer). Exit 0 when the target is reached, 1 when not, 2 on
@@ -90,9 +91,13 @@ def run(args: argparse.Namespace) -> int:
     )
     write_outputs(report, fold=args.out, program=args.program, gif=args.gif)
     s = report.summary()
+    said = report.instructions()
     if args.json:
-        print(json.dumps(s))
+        print(json.dumps({**s, "instructions": said}))
     else:
+        print("folding instructions:")
+        for k, text in enumerate(said):
+            print(f"{k + 1:>3}. {text}")
         print(
             f"{'reached the target' if s['success'] else 'did not reach the target'}: "
             f"{s['steps']} steps, goal distance {s['goal_dist']}, step validity "
