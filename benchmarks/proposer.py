@@ -6,7 +6,8 @@
     python benchmarks/proposer.py train [--write] [--install] [--out runs/lm_default]
 
 * ``results``: the shipped checkpoint teacher-forced on val, test_iid and test_ood
-  (:mod:`agents.proposer.evaluate`: action accuracy, per-slot accuracies, top-8 hit, 95%
+  (:mod:`agents.proposer.evaluate`: action accuracy, per-slot accuracies, top-8 hit and
+  its equivalence-aware form, 95%
   bootstrap intervals over prompts); ``--write`` replaces the "LM proposer" section of
   docs/results.md (creating the file if needed) and leaves every other section alone.
 * ``sample``: ``Proposer.propose(k=8)`` on a crane-size state (the reference crane's CP,
@@ -59,7 +60,9 @@ def results(args: argparse.Namespace) -> None:
     prop = Proposer.load(path)
     rows = []
     for split in ("val", "test_iid", "test_ood"):
-        r = evaluate(prop, split, limit=args.limit, workers=args.workers, progress=True)
+        r = evaluate(
+            prop, split, limit=args.limit, workers=args.workers, progress=True, equivalent=True
+        )
         rows.append(r)
         print(json.dumps(r), flush=True)
     table = format_table(rows)
@@ -76,7 +79,10 @@ checkpoint `{path.relative_to(ROOT) if path.is_relative_to(ROOT) else path}` (sh
 Teacher-forced along the expert programs (the final `stop` included) of every prompt of
 the split (`learn2fold eval lm --split S --json` gives one row): `action_acc` — the exact
 most likely action equals the expert's; `top8_hit` — the expert action is among the 8 most
-likely whole actions (exact search over the slot tree); per-slot accuracies given the
+likely whole actions (exact search over the slot tree); `top8_equiv` — the 8 hold the
+expert action or one that Level-0 takes to the same next state (another seed on the same
+fold line; what the planner needs, the targets are judged on `top8_hit`); per-slot
+accuracies given the
 expert's earlier slots, over the steps that use the slot. Steps are pooled over prompts;
 [95% bootstrap interval over prompts]. Definitions: `agents/proposer/evaluate.py`.
 

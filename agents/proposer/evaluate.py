@@ -1,6 +1,7 @@
 """Evaluate the LM proposer teacher-forced along the expert programs of one split.
 
-``learn2fold eval lm --split {val,test_iid,test_ood} [--checkpoint P] [--limit N] [--json]``
+``learn2fold eval lm --split {val,test_iid,test_ood} [--checkpoint P] [--limit N]
+[--equivalent] [--json]``
 (:func:`eval_main`). The prompts of a split are the release's: ``val`` → the validation
 prompts; ``test_iid`` / ``test_ood`` → the test prompts whose instance is in that split.
 ``--limit N`` keeps N of them, drawn without replacement with seed 0 (the same N every run).
@@ -15,6 +16,11 @@ steps (teacher forcing) and is scored against the expert action a_t:
 * ``top8_hit``: a_t is among the 8 most likely whole actions under π_θ (exact top-8 over the
   slot tree; π_θ at temperature 1, no top-p, grammar-constrained), i.e. whether K = 8
   *distinct* greedy proposals would contain the expert's step;
+* ``top8_equiv`` (with ``equivalent=True``, ``--equivalent``): the 8 hold a_t or an
+  action that Level-0 takes from s_t to the same next state as a_t (another seed edge on
+  the same fold line, the other side of a fold that moves the same paper): what the
+  planner needs, since it scores next states; ``top8_hit`` is the stricter figure the
+  targets are judged on;
 * ``op_acc``, ``edge_acc``, ``side_acc``, ``scope_acc``, ``angle_acc``: per slot, the
   constrained argmax given the expert's earlier slots equals the expert's slot, over the
   steps whose expert action *uses* that slot (the op slot: every step; NONE slots are
@@ -45,11 +51,45 @@ from fold_env.tasks.suite import instance_split
 from .data import collate, load_examples
 from .decode import slot_argmax, top_k_ids
 from .proposer import DEFAULT_CHECKPOINT, Proposer
+from .vocab import ids_to_action
 
-__all__ = ["METRICS", "eval_main", "evaluate", "split_prompts"]
+__all__ = ["EQUIV_METRIC", "METRICS", "eval_main", "evaluate", "split_prompts"]
 
 METRICS = ("action_acc", "top8_hit", "op_acc", "edge_acc", "side_acc", "scope_acc", "angle_acc")
 _SLOT_METRICS = METRICS[2:]
+#: The equivalence-aware top-8 (module docstring), computed only when asked for.
+EQUIV_METRIC = "top8_equiv"
+
+
+class _ExpertStates:
+    """The expert states of the instances being scored, built once each, and whether a
+    proposed action reaches the expert's next state (for ``top8_equiv``)."""
+
+    def __init__(self) -> None:
+        from fold_env.sim.level0 import Level0Sim
+
+        self.sim = Level0Sim()
+        self._insts: dict[str, Any] = {}
+
+    def equivalent(self, iid: str, step: int, candidates: Sequence[tuple[int, ...]]) -> bool:
+        from fold_env.tasks.build import build_instance
+        from fold_env.tasks.suite import parse_instance_id
+
+        inst = self._insts.get(iid)
+        if inst is None:
+            inst = self._insts[iid] = build_instance(*parse_instance_id(iid))
+        if step >= len(inst.actions):  # the expert stops: only stop itself is right
+            return False
+        state, target = inst.states[step], inst.states[step + 1].evolve(t=0)
+        for ids in candidates:
+            try:
+                action = ids_to_action(ids, n_edges=inst.cp.n_edges)
+            except ValueError:
+                continue
+            r = self.sim.step(inst.cp, state, action)
+            if r.valid and r.next_state.evolve(t=0) == target:
+                return True
+        return False
 
 
 def split_prompts(split: str, limit: int | None = None) -> list[Prompt]:
@@ -85,6 +125,7 @@ def evaluate(
     workers: int = 2,
     n_boot: int = 1000,
     progress: bool = True,
+    equivalent: bool = False,
 ) -> dict[str, Any]:
     """The metrics of the module docstring on one split (see there for definitions)."""
     t0 = time.perf_counter()
@@ -101,8 +142,10 @@ def evaluate(
     ex_prompt, ex_row = np.array(ex_prompt), np.array(ex_row)
     order = np.argsort(data.n_edges[ex_row], kind="stable")
     n_p = len(prompts)
-    hits = {m: np.zeros(n_p) for m in METRICS}
-    counts = {m: np.zeros(n_p) for m in METRICS}
+    metrics = (*METRICS, EQUIV_METRIC) if equivalent else METRICS
+    hits = {m: np.zeros(n_p) for m in metrics}
+    counts = {m: np.zeros(n_p) for m in metrics}
+    experts = _ExpertStates() if equivalent else None
     model, dev = proposer.model, proposer.device
     from tqdm import tqdm
 
@@ -124,6 +167,11 @@ def evaluate(
                 counts["top8_hit"][pi] += 1
                 hits["action_acc"][pi] += bool(ranked) and ranked[0] == target
                 hits["top8_hit"][pi] += target in ranked
+                if experts is not None:
+                    counts[EQUIV_METRIC][pi] += 1
+                    hits[EQUIV_METRIC][pi] += target in ranked or experts.equivalent(
+                        prompts[pi].instance, int(data.step[rows[j]]), ranked
+                    )
                 uses = [True, exp[j, 1] > 0, exp[j, 2] > 0, exp[j, 3] > 0, exp[j, 4] > 0]
                 for slot, name in enumerate(_SLOT_METRICS):
                     if uses[slot]:
@@ -132,7 +180,7 @@ def evaluate(
             bar.update(len(sel))
     bar.close()
     out: dict[str, Any] = {"split": split, "n": n_p, "n_steps": len(order)}
-    for m in METRICS:
+    for m in metrics:
         value = float(hits[m].sum() / max(1.0, counts[m].sum()))
         out[m] = {"value": value, "ci": _bootstrap(hits[m], counts[m], n_boot, 0)}
     out["k"] = k
@@ -142,10 +190,11 @@ def evaluate(
 
 def format_table(results: Sequence[dict[str, Any]]) -> str:
     """A Markdown table of evaluation results (one row per split)."""
-    head = "| split | prompts | steps | " + " | ".join(METRICS) + " |"
-    lines = [head, "|" + "---|" * (3 + len(METRICS))]
+    metrics = [m for m in (*METRICS, EQUIV_METRIC) if all(m in r for r in results)]
+    head = "| split | prompts | steps | " + " | ".join(metrics) + " |"
+    lines = [head, "|" + "---|" * (3 + len(metrics))]
     for r in results:
-        cells = [f"{r[m]['value']:.3f} [{r[m]['ci'][0]:.3f}, {r[m]['ci'][1]:.3f}]" for m in METRICS]
+        cells = [f"{r[m]['value']:.3f} [{r[m]['ci'][0]:.3f}, {r[m]['ci'][1]:.3f}]" for m in metrics]
         lines.append(f"| {r['split']} | {r['n']} | {r['n_steps']} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
@@ -162,7 +211,13 @@ def eval_main(args: argparse.Namespace) -> int:
     except (CheckpointError, FileNotFoundError) as exc:
         print(f"learn2fold eval lm: error: {exc}", file=sys.stderr)
         return 2
-    res = evaluate(proposer, args.split, limit=args.limit, progress=not args.json)
+    res = evaluate(
+        proposer,
+        args.split,
+        limit=args.limit,
+        progress=not args.json,
+        equivalent=getattr(args, "equivalent", False),
+    )
     res["checkpoint"] = str(args.checkpoint or DEFAULT_CHECKPOINT)
     if args.json:
         print(json.dumps(res))

@@ -94,6 +94,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         e.add_argument("--checkpoint", help="a .safetensors checkpoint (default: the shipped one)")
         e.add_argument("--limit", type=_positive, help="at most this many instances (a quick look)")
         e.add_argument("--json", action="store_true", help="print one JSON object")
+        if part == "lm":
+            e.add_argument(
+                "--equivalent",
+                action="store_true",
+                help="also top8_equiv: a top-8 action reaching the expert's next state counts",
+            )
         e.set_defaults(run=run_part)
 
 

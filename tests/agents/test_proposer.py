@@ -520,3 +520,24 @@ def test_the_context_cache_is_keyed_by_the_state_s_content(prop, dog):
     assert prop.encode(PROMPT, dog, s2, hist) is ctx
     assert prop.encode(PROMPT, dog, s2, hist[:2]) is not ctx
     assert prop.encode(PROMPT, dog, s2.evolve(t=s2.t + 1), hist) is not ctx
+
+
+def test_top8_equiv_counts_an_action_that_reaches_the_expert_s_next_state(dog):
+    # Another seed edge on the expert fold's line moves the same paper: equivalent; a fold
+    # elsewhere, and anything but stop where the expert stops, are not.
+    from agents.proposer.evaluate import _ExpertStates
+
+    experts = _ExpertStates()
+    a = dog.actions[0]
+    changed = np.flatnonzero(dog.states[1].alpha != dog.states[0].alpha).tolist()
+    others = [e for e in changed if e != a.edge]
+    assert others
+    same_line = [
+        action_to_ids(FoldAction.make(a.op.value, e, side, a.scope.value, a.angle))
+        for e in others
+        for side in ("left", "right")
+    ]
+    assert experts.equivalent(dog.id, 0, same_line)
+    assert not experts.equivalent(dog.id, 0, [action_to_ids(dog.actions[1])])
+    stop = action_to_ids(FoldAction.make("stop"))
+    assert not experts.equivalent(dog.id, len(dog.actions), [stop])
