@@ -66,9 +66,16 @@ _DIRECTIONS = (
 _STILL = 0.02
 
 
-def caption(before: FoldState, action: FoldAction, after: FoldState, moving: Sequence[int]) -> str:
+def caption(
+    before: FoldState,
+    action: FoldAction,
+    after: FoldState,
+    moving: Sequence[int],
+    sim: Level0Sim | None = None,
+) -> str:
     """The diagram caption of ``action`` taking ``before`` to ``after``; ``moving`` are the
-    faces it moves (``StepResult.info["moving_faces"]``)."""
+    faces it moves (``StepResult.info["moving_faces"]``); ``sim`` folds a precrease's fold
+    for its direction."""
     if action.op is Op.TURN_OVER:
         return "turn the model over"
     if action.op is Op.ROTATE:
@@ -84,7 +91,7 @@ def caption(before: FoldState, action: FoldAction, after: FoldState, moving: Seq
     end = after
     if action.op is Op.PRECREASE:  # where the fold goes before it is unfolded
         fold = FoldAction.make("valley", action.edge, action.side, action.scope, 180.0)
-        r = Level0Sim().step(before.cp, before, fold)
+        r = (sim or Level0Sim()).step(before.cp, before, fold)
         end = r.next_state if r.valid else after
     direction = _direction(before, end, moved)
     if direction and action.op not in (Op.UNFOLD, Op.COLLAPSE):
@@ -101,7 +108,8 @@ def captions(
     out = []
     for k, action in enumerate(actions):
         r = sim.step(states[k].cp, states[k], action)
-        out.append(caption(states[k], action, states[k + 1], r.info.get("moving_faces", [])))
+        moving = r.info.get("moving_faces", [])
+        out.append(caption(states[k], action, states[k + 1], moving, sim))
     return out
 
 

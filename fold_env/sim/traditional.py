@@ -41,8 +41,8 @@ from .state import FoldState
 
 __all__ = ["TRADITIONAL_OPS", "traditional_op"]
 
-#: The compound ops named after a diagram's move, in the order grounding tries them
-#: (the definitions are exclusive, so the order only matters for ``collapse``, last).
+#: The compound ops named after a diagram's move (their definitions are exclusive: a
+#: change is at most one of them; every other compound change is a ``collapse``).
 TRADITIONAL_OPS: tuple[Op, ...] = (Op.SQUASH, Op.PETAL, Op.SINK, Op.RABBIT_EAR)
 
 
