@@ -4,6 +4,7 @@
     python benchmarks/proposer.py results [--limit N] [--write]
     python benchmarks/proposer.py sample [--repeat 200] [--write]
     python benchmarks/proposer.py train [--write] [--install] [--out runs/lm_default]
+    python benchmarks/proposer.py misses [--split test_ood] [--limit 300] [--checkpoint P]
 
 * ``results``: the shipped checkpoint teacher-forced on val, test_iid and test_ood
   (:mod:`agents.proposer.evaluate`: action accuracy, per-slot accuracies, top-8 hit and
@@ -15,6 +16,8 @@
   thread: a fresh state each call (features, context encoding and the 5 slot passes), a
   re-sample at the same state (context cached: the planner's re-sampling under bans), with
   bans, and the exact greedy top-8.
+* ``misses``: where the top-8 misses the expert action (per op, per quarter of the program)
+  and how many misses hold a Level-0-equivalent action.
 * ``train``: the default training run from scratch (``configs/lm.yaml``): the feature
   cache build and the training, timed, with the machine's load average sampled during the
   run (the CPUs are shared); ``--install`` copies the result to
@@ -295,6 +298,54 @@ def train_bench(args: argparse.Namespace) -> None:
         )
 
 
+# ----------------------------------------------------------------------------- misses
+def misses(args: argparse.Namespace) -> None:
+    """Where the top-8 misses the expert action on a split: per op, per quarter of the
+    program, and how many misses hold a Level-0-equivalent action (the same next state)."""
+    from collections import Counter
+
+    import torch
+
+    from agents.proposer import DEFAULT_CHECKPOINT, Proposer
+    from agents.proposer.data import collate, load_examples
+    from agents.proposer.decode import top_k_ids
+    from agents.proposer.evaluate import _ExpertStates, split_prompts
+    from agents.proposer.vocab import ids_to_action
+
+    torch.set_num_threads(1)
+    prop = Proposer.load(Path(args.checkpoint) if args.checkpoint else DEFAULT_CHECKPOINT)
+    prompts = split_prompts(args.split, args.limit)
+    data = load_examples("data/lm", list(dict.fromkeys(p.instance for p in prompts)))
+    rows_of, experts = data.rows_of(), _ExpertStates()
+    steps, missed, kinds = Counter(), Counter(), Counter()
+    with torch.inference_mode():
+        for p in prompts:
+            rows = rows_of[p.instance]
+            b = collate(data, rows, [prop.tokenizer.encode(p.text)] * len(rows))
+            top = top_k_ids(prop.model, prop.model.encode(b.to(prop.device)), 8)
+            for j, row in enumerate(rows.tolist()):
+                target = tuple(int(x) for x in data.action[row])
+                op = ids_to_action(target).op.value
+                quarter = f"quarter {1 + min(3, 4 * j // len(rows))}"
+                steps.update((op, quarter))
+                ranked = [ids for ids, _ in top[j]]
+                if target in ranked:
+                    continue
+                missed.update((op, quarter))
+                same = experts.equivalent(p.instance, int(data.step[row]), ranked)
+                kinds["equivalent in the 8" if same else "no equivalent in the 8"] += 1
+    n = sum(kinds.values())
+    print(
+        f"{args.split}: {len(prompts)} prompts, {sum(v for k, v in steps.items() if not k.startswith('quarter'))} steps, {n} top-8 misses"
+    )
+    for k, v in kinds.items():
+        print(f"  {k}: {v} ({v / max(1, n):.0%} of the misses)")
+    for key in sorted(steps, key=lambda k: (k.startswith("quarter"), -missed[k])):
+        print(
+            f"  {key}: {missed[key]} of {steps[key]} missed ({missed[key] / max(1, n):.0%} of the misses)"
+        )
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -310,6 +361,11 @@ def main() -> None:
     s.add_argument("--repeat", type=int, default=200)
     s.add_argument("--write", action="store_true")
     s.set_defaults(run=sample)
+    m = sub.add_parser("misses", help="where the top-8 misses, and equivalent actions")
+    m.add_argument("--split", default="test_ood")
+    m.add_argument("--limit", type=int, default=300)
+    m.add_argument("--checkpoint", help="another checkpoint than the shipped one")
+    m.set_defaults(run=misses)
     t = sub.add_parser("train", help="time the default training run from scratch")
     t.add_argument("--out", default="runs/lm_default")
     t.add_argument("--fresh-cache", action="store_true", help="rebuild the feature cache too")

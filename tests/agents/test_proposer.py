@@ -397,11 +397,16 @@ def test_shipped_checkpoint_loads_with_no_arguments(dog):
 
 
 def test_shipped_tokenizer_is_the_training_prompts_vocabulary():
+    # ... of the release the shipped checkpoint was trained on (its sidecar says which).
+    import json
+
     from agents.proposer.proposer import DEFAULT_CHECKPOINT
     from fold_env.tasks.release import load_prompts
 
+    sidecar = json.loads(DEFAULT_CHECKPOINT.with_suffix(".json").read_text())
+    release = sidecar["training"]["release"]
     shipped = WordTokenizer.load(DEFAULT_CHECKPOINT.parent / "tokenizer.json")
-    built = WordTokenizer.build(p.text for p in load_prompts("train"))
+    built = WordTokenizer.build(p.text for p in load_prompts("train", version=release))
     assert shipped.words == built.words
     assert shipped.encode("fold a zorblax")[-1] == 1  # <unk>
 
