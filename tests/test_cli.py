@@ -262,3 +262,18 @@ def test_solve_refuses_an_unknown_planner_constant(capsys: pytest.CaptureFixture
     assert main(["solve", str(cp), "--mpc", "no_such_constant=1"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "no_such_constant" in err[0]
+
+
+def test_a_reader_that_stops_early_is_not_an_error(monkeypatch: pytest.MonkeyPatch) -> None:
+    # `learn2fold tasks show crane | head -1`: the pipe closes before the output ends.
+    import io
+    import os
+
+    r, w = os.pipe()
+    os.close(r)
+    out = io.TextIOWrapper(os.fdopen(w, "wb", buffering=0), write_through=True)
+    monkeypatch.setattr("sys.stdout", out)
+    try:
+        assert main(["tasks", "show", "dog_face"]) == 0
+    finally:
+        out.close()
