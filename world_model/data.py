@@ -29,6 +29,7 @@ import hashlib
 import io
 import json
 import os
+import sys
 import weakref
 from collections.abc import Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor
@@ -108,9 +109,12 @@ def ensure_dataset(
                     "remove it or point data_dir elsewhere"
                 )
             return root
-    print(f"world model: generating the {split} dataset ({n} transitions) in {root} ...")
+    print(
+        f"world model: generating the {split} dataset ({n} transitions) in {root} ...",
+        file=sys.stderr,
+    )
     rep = generate(root, config, workers=workers)
-    print(f"world model: {rep.transitions} transitions in {rep.seconds:.0f} s")
+    print(f"world model: {rep.transitions} transitions in {rep.seconds:.0f} s", file=sys.stderr)
     return root
 
 
@@ -281,7 +285,10 @@ def build_cache(root: str | Path, *, workers: int = 2, progress: bool = True) ->
     ranges = _rows_of_shards(ds)
     jobs = [(str(root), a, b) for a, b in ranges]
     if progress:
-        print(f"world model: featurizing {len(ds)} rows of {root} ({len(jobs)} shards) ...")
+        print(
+            f"world model: featurizing {len(ds)} rows of {root} ({len(jobs)} shards) ...",
+            file=sys.stderr,
+        )
     if workers > 1 and len(jobs) > 1:
         with ProcessPoolExecutor(max_workers=workers) as pool:
             parts = list(pool.map(_featurize_range, jobs))
