@@ -62,22 +62,18 @@ EQUIV_METRIC = "top8_equiv"
 
 
 class _ExpertStates:
-    """The expert states of the instances being scored, built once each, and whether a
-    proposed action reaches the expert's next state (for ``top8_equiv``)."""
+    """Whether a proposed action reaches the expert's next state (for ``top8_equiv``), on
+    the expert states of :func:`fold_env.tasks.get_instance` (built once per process)."""
 
     def __init__(self) -> None:
         from fold_env.sim.level0 import Level0Sim
 
         self.sim = Level0Sim()
-        self._insts: dict[str, Any] = {}
 
     def equivalent(self, iid: str, step: int, candidates: Sequence[tuple[int, ...]]) -> bool:
-        from fold_env.tasks.build import build_instance
-        from fold_env.tasks.suite import parse_instance_id
+        from fold_env.tasks import get_instance
 
-        inst = self._insts.get(iid)
-        if inst is None:
-            inst = self._insts[iid] = build_instance(*parse_instance_id(iid))
+        inst = get_instance(iid)
         if step >= len(inst.actions):  # the expert stops: only stop itself is right
             return False
         state, target = inst.states[step], inst.states[step + 1].evolve(t=0)

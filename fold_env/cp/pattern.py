@@ -295,6 +295,19 @@ class CreasePattern:
         )
 
     @cached_property
+    def faces_centroid(self) -> np.ndarray:
+        """Each face's area centroid on the paper, ``(F, 2)`` (shoelace; a face of zero
+        area gives its vertex mean)."""
+        out = np.zeros((self.n_faces, 2))
+        for f, cyc in enumerate(self.faces_vertices):
+            p = self.vertices_coords[list(cyc)]
+            q = np.roll(p, -1, axis=0)
+            cross = p[:, 0] * q[:, 1] - q[:, 0] * p[:, 1]
+            a = cross.sum() / 2
+            out[f] = ((p + q) * cross[:, None]).sum(axis=0) / (6 * a) if a else p.mean(axis=0)
+        return _readonly(out)
+
+    @cached_property
     def edges_is_boundary(self) -> np.ndarray:
         """Edges with a face on exactly one side (the paper's outline), by topology."""
         return _readonly((self.edges_faces >= 0).sum(axis=1) == 1)

@@ -25,7 +25,6 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ..cp import CreasePattern
 from .actions import FoldAction, Op
 from .level0 import Level0Sim
 from .state import FoldState
@@ -148,8 +147,8 @@ def _part(state: FoldState, moved: np.ndarray, action: FoldAction) -> str:
 def _direction(before: FoldState, after: FoldState, moved: np.ndarray) -> str:
     """Where the moving faces' area centroid goes in the viewer's frame ('' if nowhere)."""
     cp = before.cp
-    area, centre = _face_areas_centroids(cp)
-    w = area[moved]
+    centre = cp.faces_centroid
+    w = np.abs(cp.faces_area)[moved]
     if w.sum() <= 0:
         return ""
     here = [_centroid(s, centre, moved, w) for s in (before, after)]
@@ -164,18 +163,3 @@ def _centroid(state: FoldState, centre: np.ndarray, moved: np.ndarray, w: np.nda
     m, t = state.faces_matrix[moved], state.faces_translation[moved]
     folded = np.einsum("fij,fj->fi", m, centre[moved]) + t
     return (folded * w[:, None]).sum(axis=0) / w.sum() @ state.view.T
-
-
-def _face_areas_centroids(cp: CreasePattern) -> tuple[np.ndarray, np.ndarray]:
-    """Each face's area and area centroid on the paper (shoelace formula)."""
-    xy = cp.vertices_coords
-    area = np.zeros(cp.n_faces)
-    centre = np.zeros((cp.n_faces, 2))
-    for f, cyc in enumerate(cp.faces_vertices):
-        p = xy[list(cyc)]
-        q = np.roll(p, -1, axis=0)
-        cross = p[:, 0] * q[:, 1] - q[:, 0] * p[:, 1]
-        a = cross.sum() / 2
-        area[f] = abs(a)
-        centre[f] = ((p + q) * cross[:, None]).sum(axis=0) / (6 * a) if a else p.mean(axis=0)
-    return area, centre

@@ -91,8 +91,8 @@ def verify_instance(iid: str, *, sim: Level0Sim | None = None) -> InstanceReport
         return rep
     rep.steps, rep.n_edges, rep.n_faces = inst.n_steps, inst.cp.n_edges, inst.cp.n_faces
     rep.cp_hash, rep.program_hash = cp_geometry_hash(inst.cp), program_hash(inst.actions)
-    rep.ops = sorted({a.op.value for a in inst.actions})
     rep.op_counts = dict(sorted(Counter(a.op.value for a in inst.actions).items()))
+    rep.ops = list(rep.op_counts)
     state = inst.start
     for k, action in enumerate(inst.actions):
         result = sim.step(inst.cp, state, action)
