@@ -3,6 +3,7 @@
     python benchmarks/origamicode.py verify [--workers 2] [--log L.jsonl [--resume | --from-log]] [--write]
     python benchmarks/origamicode.py data [--workers 2] [--transitions 76000] [--write]
     python benchmarks/origamicode.py audit [--workers 2] [--write]
+    python benchmarks/origamicode.py releases [--old 2] [--new 3]
 
 ``verify`` builds and replays every instance of the suite (as ``learn2fold tasks verify``
 does on a sample in CI) and writes ``docs/dataset.md``'s suite tables (per category and
@@ -18,7 +19,8 @@ instance, hashes its crease pattern's geometry up to the 8 symmetries with code 
 evaluation instances that share geometry with train, patterns shared by two categories,
 validation instances among the test prompts' instances, test prompt texts among the
 training prompts, and test_ood instances whose token program some train instance has;
-it writes the counts to ``docs/dataset.md``.
+it writes the counts to ``docs/dataset.md``. ``releases`` compares two stored release files
+(the figures of ``docs/dataset.md``'s "Releases" entries).
 """
 
 from __future__ import annotations
@@ -458,6 +460,49 @@ def run_audit(args: argparse.Namespace) -> int:
     return 1 if bad else 0
 
 
+def run_releases(args: argparse.Namespace) -> int:
+    """What changed between two stored releases: ids kept, renamed (a new parameter's
+    value appended to the setting, same crease pattern), added and removed; token programs
+    and crease patterns changed, per category; instances that moved split."""
+    old = {r["id"]: r for r in load_release(args.old)["instances"]}
+    new = {r["id"]: r for r in load_release(args.new)["instances"]}
+    renamed: dict[str, str] = {}
+    for iid in sorted(set(old) - set(new)):
+        cat, key, g = iid.split("/")
+        same = [
+            n
+            for n in new
+            if n not in old
+            and n.startswith(f"{cat}/{key},")
+            and n.endswith(f"/{g}")
+            and new[n]["cp_hash"] == old[iid]["cp_hash"]
+        ]
+        if len(same) == 1:
+            renamed[iid] = same[0]
+    pairs = [(i, i) for i in old if i in new] + list(renamed.items())
+    programs = Counter(
+        old[a]["category"] for a, b in pairs if old[a]["program_hash"] != new[b]["program_hash"]
+    )
+    cps = Counter(old[a]["category"] for a, b in pairs if old[a]["cp_hash"] != new[b]["cp_hash"])
+    moved = Counter(
+        (old[a]["split"], new[b]["split"]) for a, b in pairs if old[a]["split"] != new[b]["split"]
+    )
+    matched_new = {b for _, b in pairs}
+    print(f"release v{args.old} -> v{args.new}: {len(old)} -> {len(new)} instances")
+    print(
+        f"- same id: {sum(a == b for a, b in pairs)}; renamed: {len(renamed)}; "
+        f"added: {len(set(new) - matched_new)}; removed: {len(set(old) - {a for a, _ in pairs})}"
+    )
+    print(
+        f"- token programs changed: {sum(programs.values())} ({', '.join(f'{c} {n}' for c, n in programs.most_common())})"
+    )
+    print(f"- crease patterns changed: {sum(cps.values())}")
+    print(
+        f"- moved split: {sum(moved.values())} ({', '.join(f'{a} -> {b} {n}' for (a, b), n in moved.most_common())})"
+    )
+    return 0
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__)
     sub = ap.add_subparsers(dest="cmd", required=True)
@@ -482,6 +527,10 @@ def main() -> int:
     a.add_argument("--workers", type=int, default=2)
     a.add_argument("--write", action="store_true")
     a.set_defaults(run=run_audit)
+    r = sub.add_parser("releases", help="what changed between two stored releases")
+    r.add_argument("--old", type=int, default=2)
+    r.add_argument("--new", type=int, default=3)
+    r.set_defaults(run=run_releases)
     args = ap.parse_args()
     return args.run(args)
 
